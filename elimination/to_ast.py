@@ -42,6 +42,9 @@ def to_node(expr: sp.Expr, model: Model) -> A.Node:
         for s, e in zip(syms, monom):
             if e:
                 factors.append(A.pow_(_leaf(s, model), e))
+        # coefficients (parameters, constants) before signals: "L*i'", not "i'*L"
+        factors.sort(key=lambda n: 0 if ("par" in n or "const" in n or "par" in n.get("args", [{}])[0]
+                                          or "const" in n.get("args", [{}])[0]) else 1)
         if c != 1 or not factors:
             factors.insert(0, A.num(Fraction(int(c.p), int(c.q))))
         terms.append(A.mul(*factors))
