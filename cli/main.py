@@ -8,6 +8,7 @@ code 1; ``--debug`` shows the traceback instead.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import sys
 
 import click
@@ -29,9 +30,12 @@ COMMANDS = {
 
 class LazyGroup(click.Group):
     def list_commands(self, ctx):
-        return [name for name, (mod, _a, _h) in COMMANDS.items() if importlib.util.find_spec(mod) is not None]
+        lazy = [name for name, (mod, _a, _h) in COMMANDS.items() if importlib.util.find_spec(mod) is not None]
+        return lazy + sorted(set(self.commands) - set(lazy))
 
     def get_command(self, ctx, name):
+        if name in self.commands:
+            return self.commands[name]
         if name not in COMMANDS:
             return None
         mod, attr, _help = COMMANDS[name]
@@ -40,7 +44,8 @@ class LazyGroup(click.Group):
         return getattr(importlib.import_module(mod), attr)
 
     def format_commands(self, ctx, formatter):
-        rows = [(name, COMMANDS[name][2]) for name in self.list_commands(ctx)]
+        rows = [(name, COMMANDS[name][2] if name in COMMANDS else self.commands[name].get_short_help_str())
+                for name in self.list_commands(ctx)]
         if rows:
             with formatter.section("Commands"):
                 formatter.write_dl(rows)
@@ -61,9 +66,12 @@ def cli(ctx, debug):
 
 
 def main(argv=None):
-    debug = "--debug" in (argv if argv is not None else sys.argv[1:])
+    args = list(argv if argv is not None else sys.argv[1:])
+    debug = "--debug" in args
+    if debug:  # accepted anywhere on the line, not only before the command
+        args = ["--debug"] + [a for a in args if a != "--debug"]
     try:
-        cli.main(args=argv, standalone_mode=False, prog_name="rpinn")
+        cli.main(args=args, standalone_mode=False, prog_name="rpinn")
     except RpinnError as exc:
         if debug:
             raise

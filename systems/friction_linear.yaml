@@ -1,11 +1,8 @@
 name: friction_drive_linear
 description: >
-  DC motor (driver) turning a wheel (driven device) through a friction contact; the R-PINN paper's
-  worked example, equations (27)-(32), with the squared contact law (31) as printed.
-  The squared law Fc = alpha*(r1*w1 - r2*w2)^2 is physical only while the slip r1*w1 - r2*w2 is
-  non-negative: when the voltage falls, the heavier driven wheel overruns the driver, the slip turns
-  negative, and the squared law then accelerates it further, a finite-time blow-up in simulation.
-  The default simulation input is therefore a rising staircase, never a falling one.
+  Variant of the friction drive (friction.yaml) with a LINEAR contact law Fc = alpha*(r1*w1 - r2*w2)
+  instead of the paper's squared law (31). Used to check which of the paper's printed ARRs (33), (34)
+  belong to which contact law (docs/paper.md). Everything else is as in friction.yaml.
 source: >
   Redundancy-Aware Physics Informed Neural Networks (R-PINNs), Section IV, eqs. (27)-(32).
   R, Ke, L are the paper's values. The paper's reference [13] (rig details) is not available, so
