@@ -1,0 +1,1 @@
+"""rpinn.learning: torch backend (never imports sympy)."""
