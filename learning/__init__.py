@@ -1,1 +1,9 @@
-"""rpinn.learning: torch backend (never imports sympy)."""
+"""rpinn.learning — R-PINNs in torch, compiled from the ARR bundle (never imports sympy).
+
+Entry point: :func:`fit` (``fit(bundle, data, config) -> FitResult``).
+"""
+from .config import FitConfig, paper
+from .fit import fit
+from .result import FitResult
+
+__all__ = ["FitConfig", "FitResult", "fit", "paper"]

@@ -39,3 +39,20 @@ faults:
   f3: e3     # driven-side mechanical fault
   f4: y1     # current sensor fault
   f5: y2     # speed sensor fault
+simulation:
+  # The R-PINN paper's protocol (Sec. IV): fixed-step RK4 with h = 1e-4, N_d = 10000 samples
+  # (t = 0 ... 0.9999 s), a step input of variable amplitude and period, 50 dB white Gaussian
+  # noise on the measured outputs and on the input. See docs/simulation.md.
+  solver: rk4
+  dt: 1.0e-4
+  t_end: 1.0
+  seed: 0
+  snr_db: 50
+  initial: {i: 0, w1: 0, w2: 0}
+  inputs:
+    # A RISING staircase: the squared contact law (31) holds only for non-negative slip
+    # r1*w1 - r2*w2. A falling voltage lets the heavier driven wheel overrun the driver, the slip
+    # turns negative and the squared law then accelerates it further (finite-time blow-up), so
+    # the levels (random in [2, 24] V) are sorted to rise, each held a random 0.08-0.2 s.
+    U: {kind: steps, levels: [2, 24], hold: [0.08, 0.2], order: rising}
+  valid_region: ["r1*w1 - r2*w2 >= 0"]   # slip >= 0: where the squared law (31) is physical

@@ -36,3 +36,16 @@ faults:
   f3: e3     # driven-side mechanical fault
   f4: y1     # current sensor fault
   f5: y2     # speed sensor fault
+simulation:
+  # Same protocol as friction.yaml (the R-PINN paper's, Sec. IV): RK4, h = 1e-4, 10000 samples,
+  # 50 dB noise on outputs and input, a rising staircase input (kept identical to friction.yaml so
+  # that the two contact laws are compared on the same kind of data; the linear law itself is
+  # valid for either sign of the slip). See docs/simulation.md.
+  solver: rk4
+  dt: 1.0e-4
+  t_end: 1.0
+  seed: 0
+  snr_db: 50
+  initial: {i: 0, w1: 0, w2: 0}
+  inputs:
+    U: {kind: steps, levels: [2, 24], hold: [0.08, 0.2], order: rising}

@@ -1,0 +1,28 @@
+"""Fault detection and isolation with ARR residuals (numpy and the AST only; no sympy, no torch).
+
+Main entry points (see ``docs/fdi.md``):
+
+- :class:`~rpinn.elimination.fdi.residuals.ResidualGenerator` -- evaluate ARRs on data;
+- :func:`~rpinn.elimination.fdi.report.calibrate_generator` and
+  :func:`~rpinn.elimination.fdi.report.diagnose` -- thresholds, alarms, isolation;
+- :func:`~rpinn.elimination.fdi.export.export_python` -- standalone numpy module.
+"""
+from __future__ import annotations
+
+__all__ = ["ResidualGenerator", "calibrate_generator", "diagnose", "export_python", "FaultSignature", "isolate"]
+
+
+def __getattr__(name):  # lazy: importing the package stays cheap
+    if name == "ResidualGenerator":
+        from .residuals import ResidualGenerator
+        return ResidualGenerator
+    if name in ("calibrate_generator", "diagnose"):
+        from . import report
+        return getattr(report, name)
+    if name == "export_python":
+        from .export import export_python
+        return export_python
+    if name in ("FaultSignature", "isolate"):
+        from . import isolation
+        return getattr(isolation, name)
+    raise AttributeError(name)

@@ -1,0 +1,281 @@
+"""THE data loader: every command that takes ``--data`` reads its file through :func:`load_data`.
+
+A data set is a table with a time column ``t`` and one column per measured
+signal of the model (its inputs and outputs), matched by name, as CSV (header
+row, comma separated, ``#`` comment lines allowed) or ``.npz`` (one 1-D array
+per column). A JSON sidecar ``<file>.json`` (written by ``rpinn simulate``) is
+read when present: its ``jump_times`` and its list of state columns are used.
+Sampling need not be uniform.
+
+Every problem is a :class:`~rpinn.elimination.errors.DataError` naming the file,
+the line and column, what is wrong and how to fix it. numpy only: learning/ and
+the FDI code import this module.
+"""
+from __future__ import annotations
+
+import csv
+import difflib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from .errors import DataError
+
+TIME_COLUMNS = ("t", "time")
+
+
+@dataclass
+class DataSet:
+    """Loaded measurements. ``inputs``/``outputs`` map signal names to arrays aligned with ``t``;
+    ``states`` holds extra state columns declared by the sidecar (``rpinn simulate --with-states``)."""
+
+    t: np.ndarray
+    inputs: dict[str, np.ndarray]
+    outputs: dict[str, np.ndarray]
+    path: str
+    meta: dict[str, Any] = field(default_factory=dict)
+    jump_times: dict[str, list[float]] = field(default_factory=dict)
+    states: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return int(self.t.size)
+
+    @property
+    def dt(self) -> float:
+        """Median sampling interval."""
+        return float(np.median(np.diff(self.t)))
+
+    @property
+    def uniform(self) -> bool:
+        """Whether the sampling interval is constant (to 1e-9 relative)."""
+        d = np.diff(self.t)
+        return bool(np.all(np.abs(d - d[0]) <= 1e-9 * max(abs(d[0]), abs(self.t[-1]))))
+
+    def signal(self, name: str) -> np.ndarray:
+        if name in self.outputs:
+            return self.outputs[name]
+        if name in self.inputs:
+            return self.inputs[name]
+        raise KeyError(name)
+
+
+def read_table(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
+    """Read a numeric CSV table: header names -> float arrays (finite values only).
+
+    Raises
+    ------
+    DataError
+        Unreadable file, no header, duplicate column names, a row with the wrong number of
+        cells, a non-numeric cell, or NaN/inf — naming the line and the column.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise DataError("file not found", file=path, fix="check the path") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"cannot read the file ({exc})", file=path, fix="give a CSV text file or a .npz file") from None
+    lines = [(i + 1, ln) for i, ln in enumerate(text.splitlines()) if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise DataError("the file is empty", file=path, fix="write a header row 't,<signals>' and one row per sample")
+    rows = list(csv.reader([ln for _, ln in lines]))
+    numbers = [no for no, _ in lines]
+    header = [h.strip() for h in rows[0]]
+    for j, h in enumerate(header):
+        if not h:
+            raise DataError(f"column {j + 1} of the header has no name", file=path, where=f"line {numbers[0]}",
+                            fix="name every column in the header row")
+        if header.index(h) != j:
+            raise DataError(f"column {h!r} appears twice in the header", file=path, where=f"line {numbers[0]}",
+                            fix="give every column a unique name")
+    try:
+        float(header[0])
+        raise DataError("the first row is numeric: the file has no header", file=path, where=f"line {numbers[0]}",
+                        fix="add a header row naming the columns, e.g. t,U,y1,y2")
+    except ValueError:
+        pass
+    body = rows[1:]
+    for r, row in enumerate(body):
+        if len(row) != len(header):
+            raise DataError(f"the row has {len(row)} cells but the header has {len(header)} columns",
+                            file=path, where=f"line {numbers[r + 1]}",
+                            fix="give every row one value per column, separated by commas")
+    cols: dict[str, np.ndarray] = {}
+    for j, name in enumerate(header):
+        cells = [row[j] for row in body]
+        try:
+            values = np.asarray(cells, dtype=np.float64)
+        except ValueError:
+            values = None
+        if values is None:
+            for r, cell in enumerate(cells):
+                try:
+                    float(cell)
+                except ValueError:
+                    raise DataError(f"{cell.strip()!r} is not a number" if cell.strip() else "empty cell",
+                                    file=path, where=f"line {numbers[r + 1]}, column {name}",
+                                    fix="write a plain number (e.g. 0.25 or 1e-3) in every cell") from None
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            r = int(bad[0])
+            raise DataError(f"{cells[r].strip()} is not a finite value", file=path,
+                            where=f"line {numbers[r + 1]}, column {name}",
+                            fix="remove or repair the sample (NaN and inf cannot be fitted)")
+        cols[name] = values
+    cols["__lines__"] = np.asarray(numbers[1:], dtype=np.int64)
+    return header, cols
+
+
+def _read_npz(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise DataError("file not found", file=path, fix="check the path") from None
+    except (OSError, ValueError) as exc:
+        raise DataError(f"cannot read the .npz file ({exc})", file=path, fix="write it with numpy.savez") from None
+    header = list(arrays)
+    lengths = set()
+    cols: dict[str, np.ndarray] = {}
+    for name, a in arrays.items():
+        if a.ndim != 1:
+            raise DataError(f"array has shape {a.shape}, expected one dimension", file=path, where=f"column {name}",
+                            fix="store one 1-D array per signal")
+        if not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
+            raise DataError(f"array has non-numeric type {a.dtype}", file=path, where=f"column {name}",
+                            fix="store real floating-point numbers")
+        a = a.astype(np.float64)
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise DataError(f"{a[bad[0]]} is not a finite value", file=path, where=f"row {bad[0] + 1}, column {name}",
+                            fix="remove or repair the sample (NaN and inf cannot be fitted)")
+        lengths.add(a.size)
+        cols[name] = a
+    if len(lengths) > 1:
+        sizes = ", ".join(f"{k}: {v.size}" for k, v in cols.items())
+        raise DataError(f"arrays have different lengths ({sizes})", file=path, fix="store one value per sample in every array")
+    n = lengths.pop() if lengths else 0
+    cols["__lines__"] = np.arange(1, n + 1)
+    return header, cols
+
+
+def _sidecar(path: str) -> dict[str, Any]:
+    side = Path(path + ".json")
+    if not side.exists():
+        return {}
+    try:
+        meta = json.loads(side.read_text())
+    except (OSError, ValueError) as exc:
+        raise DataError(f"the sidecar is not valid JSON ({exc})", file=str(side),
+                        fix="repair or delete the sidecar (it is optional)") from None
+    if not isinstance(meta, dict):
+        raise DataError("the sidecar is not a JSON object", file=str(side), fix="repair or delete the sidecar")
+    return meta
+
+
+def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str], min_rows: int = 10,
+              system: str | None = None) -> DataSet:
+    """Load a data set for a model with the given input and output names.
+
+    Parameters
+    ----------
+    path : CSV file, or ``.npz``; a sidecar ``<path>.json`` is read when present.
+    inputs, outputs : the model's input and output names; one column each is required.
+    min_rows : fewest samples a fit can use.
+    system : the model's name, for messages.
+
+    Raises
+    ------
+    DataError
+        Missing or unexpected columns (naming the expected ones), non-numeric cells, NaN or
+        inf, time not strictly increasing or duplicated, or fewer than ``min_rows`` rows.
+    """
+    path = str(path)
+    header, cols = _read_npz(path) if path.endswith(".npz") else read_table(path)
+    lines = cols.pop("__lines__")
+    meta = _sidecar(path)
+    who = f"the model {system}" if system else "the model"
+    tname = next((c for c in TIME_COLUMNS if c in cols), None)
+    expected = ["t", *inputs, *outputs]
+    if tname is None:
+        raise DataError(f"no time column (looked for {' or '.join(TIME_COLUMNS)})", file=path,
+                        fix=f"{who} expects columns {', '.join(expected)}; name the time column 't'")
+    missing = [s for s in (*inputs, *outputs) if s not in cols]
+    if missing:
+        hints = []
+        for s in missing:
+            close = difflib.get_close_matches(s, [h for h in header if h not in expected], n=1)
+            if close:
+                hints.append(f"{close[0]!r} -> {s!r}")
+        rename = f" (rename {', '.join(hints)})" if hints else ""
+        raise DataError(f"missing column{'s' if len(missing) > 1 else ''} {', '.join(missing)}", file=path,
+                        fix=f"{who} expects columns {', '.join(expected)}{rename}; found {', '.join(header)}")
+    declared = set(((meta.get("columns") or {}).get("states")) or [])
+    extra = [h for h in header if h != tname and h not in inputs and h not in outputs and h not in declared]
+    if extra:
+        raise DataError(f"unexpected column{'s' if len(extra) > 1 else ''} {', '.join(extra)}", file=path,
+                        fix=f"{who} expects columns {', '.join(expected)}; remove the other columns or rename "
+                            f"them to signals of the model")
+    t = cols[tname]
+    n = t.size
+    if n < min_rows:
+        raise DataError(f"only {n} data row{'s' if n != 1 else ''}; a fit needs at least {min_rows}", file=path,
+                        fix="give more samples")
+    d = np.diff(t)
+    bad = np.flatnonzero(d <= 0)
+    if bad.size:
+        k = int(bad[0])
+        unit = "lines" if not path.endswith(".npz") else "rows"
+        if d[k] == 0:
+            raise DataError(f"duplicate time stamp t = {t[k]!r} at {unit} {lines[k]} and {lines[k + 1]}",
+                            file=path, where=f"column {tname}",
+                            fix="remove the repeated sample (each time stamp must appear once)")
+        raise DataError(f"time is not strictly increasing: t = {t[k + 1]!r} at {unit[:-1]} {lines[k + 1]} comes "
+                        f"after t = {t[k]!r}", file=path, where=f"column {tname}",
+                        fix="sort the rows by time")
+    ins = {s: cols[s] for s in inputs}
+    outs = {s: cols[s] for s in outputs}
+    states = {s: cols[s] for s in header if s in declared}
+    side_jumps = meta.get("jump_times") if isinstance(meta.get("jump_times"), dict) else {}
+    jumps = {}
+    for s in inputs:
+        if s in side_jumps:
+            jumps[s] = sorted(float(x) for x in side_jumps[s])
+        else:
+            jumps[s] = detect_jumps(t, ins[s])
+    return DataSet(t, ins, outs, path, meta, jumps, states)
+
+
+def detect_jumps(t: np.ndarray, u: np.ndarray, *, factor: float = 8.0) -> list[float]:
+    """Times at which a (possibly noisy) piecewise-constant signal jumps.
+
+    A jump is a sample-to-sample change larger than ``factor`` robust standard deviations of
+    the changes (median absolute deviation, scaled by 1.4826); a run of consecutive large
+    changes counts once, at its largest change. The returned time is that of the first sample
+    carrying the new value. Smooth signals give no jumps.
+    """
+    u = np.asarray(u, dtype=np.float64)
+    if u.size < 3:
+        return []
+    d = np.diff(u)
+    sigma = 1.4826 * float(np.median(np.abs(d - np.median(d))))
+    floor = 1e-9 * max(1.0, float(np.max(np.abs(u))))
+    big = np.flatnonzero(np.abs(d) > max(factor * sigma, floor))
+    out: list[float] = []
+    start = 0
+    while start < big.size:
+        stop = start
+        while stop + 1 < big.size and big[stop + 1] == big[stop] + 1:
+            stop += 1
+        run = big[start:stop + 1]
+        k = int(run[np.argmax(np.abs(d[run]))])
+        out.append(float(t[k + 1]))
+        start = stop + 1
+    return out
+
+
+__all__ = ["DataSet", "load_data", "read_table", "detect_jumps", "TIME_COLUMNS"]

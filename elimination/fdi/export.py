@@ -1,0 +1,189 @@
+"""Export a residual generator as a standalone Python module (numpy only).
+
+The written module contains
+
+- the numerical kernels of :mod:`rpinn.elimination.fdi.kernels`, copied
+  verbatim (the same derivative estimation, masking and alarm code as the
+  library);
+- one straight-line function per ARR, the very source the library compiles and
+  runs (:func:`rpinn.elimination.fdi.evaluate.emit`), with the parameter and
+  constant values folded in;
+- the thresholds and the fault signature matrix when given.
+
+Identifiers in the module are fixed by rpinn and never derived from model
+names: signals are addressed by position and their names occur only as string
+literals, so a model variable called ``t``, ``np`` or ``evaluate`` cannot
+shadow anything. The module raises ``ValueError``/``KeyError`` on bad input
+(it cannot depend on rpinn's exception classes), never prints and continues.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+from ..errors import FormatError
+from . import kernels
+from .differentiators import SavitzkyGolay
+from .isolation import FaultSignature
+from .residuals import ResidualGenerator
+from .thresholds import Calibration
+
+_DRIVER = '''
+
+def _blocked(fn, n_work, xs, n, block=BLOCK):
+    out = np.empty(n)
+    work = [np.empty(block) for _ in range(n_work)]
+    for s in range(0, n, block):
+        e = min(s + block, n)
+        if e - s == block:
+            fn([x[s:e] for x in xs], out[s:e], work)
+        else:
+            fn([x[s:e] for x in xs], out[s:e], [w[: e - s] for w in work])
+    return out
+
+
+def evaluate(jets, names=None):
+    """Residual arrays ``{ARR: array}`` from jets ``{(signal, order): array}`` (all of equal length)."""
+    out = {}
+    for name in (ARRS if names is None else names):
+        if name not in _PROGRAMS:
+            raise KeyError(f"no ARR named {name!r}; this module has {', '.join(ARRS)}")
+        fn, n_work, needed = _PROGRAMS[name]
+        missing = [j for j in needed if j not in jets]
+        if missing:
+            raise KeyError(f"{name} needs jets {missing}")
+        xs = [np.asarray(jets[j], dtype=float) for j in needed]
+        n = len(xs[0]) if xs else len(next(iter(jets.values())))
+        if any(x.shape != (n,) for x in xs):
+            raise ValueError("jet arrays must be 1-D and of equal length")
+        out[name] = _blocked(fn, n_work, xs, n)
+    return out
+
+
+def estimate_jets(t, signals):
+    """Jets the ARRs need, by the exported Savitzky-Golay differentiator."""
+    if DIFFERENTIATOR is None:
+        raise ValueError("exported without a differentiator: estimate the jets yourself and call evaluate()")
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0):
+        raise ValueError("t must be a strictly increasing 1-D array")
+    cols = {}
+    for name in ORDERS:
+        if name not in signals:
+            raise KeyError(f"no signal {name!r}; the ARRs need {', '.join(ORDERS)}")
+        x = np.asarray(signals[name], dtype=float)
+        if x.shape != t.shape or not np.all(np.isfinite(x)):
+            raise ValueError(f"signal {name!r} must be finite and have one value per time stamp")
+        cols[name] = x
+    window = DIFFERENTIATOR["window"] or max(2 * (len(t) // 50) + 1, DEGREE + 3 + DEGREE % 2)
+    if len(t) < window:
+        raise ValueError(f"record has {len(t)} samples, fewer than the window of {window}")
+    return savgol_jets(t, cols, ORDERS, window, DEGREE), window
+
+
+def residuals(t, signals, jump_times=None):
+    """``(values, valid)``: residual arrays and masks ``{ARR: array}``.
+
+    ``jump_times`` are the input jump times (detected in the inputs when None).
+    """
+    t = np.asarray(t, dtype=float)
+    jets, window = estimate_jets(t, signals)
+    if jump_times is None:
+        jump_times = sorted({j for u in INPUTS for j in detect_jumps(t, signals[u])})
+    base = savgol_valid(t, list(jump_times), window)
+    values = evaluate(jets)
+    valid = {k: base & np.isfinite(v) for k, v in values.items()}
+    return values, valid
+
+
+def detect(t, signals, jump_times=None):
+    """``{ARR: {"alarm", "first_alarm", "threshold"}}`` against the exported thresholds."""
+    if THRESHOLDS is None:
+        raise ValueError("exported without thresholds: calibrate in rpinn and export again")
+    values, valid = residuals(t, signals, jump_times)
+    t = np.asarray(t, dtype=float)
+    out = {}
+    for name in ARRS:
+        first = first_alarm(t, values[name], valid[name], THRESHOLDS[name], PERSISTENCE)
+        out[name] = {"alarm": first is not None, "first_alarm": first, "threshold": THRESHOLDS[name]}
+    return out
+
+
+def diagnose(alarmed):
+    """Single-fault diagnosis of a set of alarmed ARR names: faults whose signature equals it,
+    else the faults every alarmed ARR is sensitive to."""
+    pattern = frozenset(alarmed)
+    if not pattern:
+        return []
+    exact = [f for f in FAULTS if SIGNATURE[f] == pattern]
+    return exact or [f for f in FAULTS if pattern <= SIGNATURE[f]]
+'''
+
+
+def _kernel_source() -> str:
+    text = Path(kernels.__file__).read_text()
+    start = text.index("\nimport math")
+    return text[start + 1:]
+
+
+def export_python(generator: ResidualGenerator, calibration: Calibration | None = None) -> str:
+    """Source of a standalone numpy-only module reproducing ``generator`` (and ``calibration``).
+
+    Raises
+    ------
+    FormatError
+        If the calibration does not cover the generator's ARRs.
+    """
+    diff = generator.differentiator
+    if isinstance(diff, SavitzkyGolay):
+        dspec: Any = {"name": "savgol", "window": diff.window}
+        degree = diff.effective_degree(generator.orders)
+    else:
+        dspec, degree = None, 0
+    if calibration is not None:
+        missing = [n for n in generator.names if n not in calibration.thresholds]
+        if missing:
+            raise FormatError(f"calibration has no threshold for {', '.join(missing)}", where="export",
+                              fix="calibrate the same ARRs you export")
+        thresholds: Any = {n: calibration.thresholds[n].threshold for n in generator.names}
+        persistence = calibration.persistence
+    else:
+        thresholds, persistence = None, 1
+    sig = FaultSignature.from_bundle(generator.bundle, generator.names)
+    b = generator.bundle
+    head = [
+        f'"""Standalone ARR residual generator for {re.sub(r"[^A-Za-z0-9_ .-]", "?", b.system)} (numpy only).',
+        "",
+        f"Generated by rpinn from an ARR bundle (method {re.sub(r'[^A-Za-z0-9_ .-]', '?', b.method)}). Do not edit: re-export instead.",
+        "Parameter values are folded into the coefficients: "
+        + ", ".join(f"{k} = {v!r}" for k, v in generator.parameters.items()) + "." if generator.parameters
+        else "The ARRs have no unknown parameters.",
+        "",
+        "Use: residuals(t, signals) -> (values, valid); detect(t, signals); evaluate(jets); diagnose(alarmed).",
+        "Model names appear only as string keys, never as identifiers.",
+        '"""',
+    ]
+    body = [_kernel_source().rstrip("\n"), "", "", "_np = np", f"BLOCK = {generator.compiled[generator.names[0]].block}",
+            f"SYSTEM = {b.system!r}",
+            f"ARRS = {list(generator.names)!r}",
+            f"INPUTS = {list(generator.inputs)!r}",
+            f"ORDERS = {dict(generator.orders)!r}",
+            f"PARAMETERS = {dict(generator.parameters)!r}",
+            f"DIFFERENTIATOR = {dspec!r}",
+            f"DEGREE = {degree!r}",
+            f"THRESHOLDS = {thresholds!r}",
+            f"PERSISTENCE = {persistence!r}",
+            f"FAULTS = {list(sig.faults)!r}",
+            "SIGNATURE = {" + ", ".join(f"{f!r}: frozenset({sorted(sig.sensitive[f])!r})" for f in sig.faults) + "}",
+            f"TEXT = {({n: generator.bundle.arr(n).text for n in generator.names})!r}",
+            ""]
+    programs = []
+    for i, name in enumerate(generator.names):
+        comp = generator.compiled[name]
+        src = comp.source.replace("def _arr(", f"def _arr_{i}(", 1)
+        body.append(f"# {name}: {re.sub(r'[^ -~]', '?', generator.bundle.arr(name).text)[:200]}")
+        body.append(src)
+        programs.append(f"    {name!r}: (_arr_{i}, {comp.n_work}, {list(comp.jets)!r}),")
+    body.append("_PROGRAMS = {\n" + "\n".join(programs) + "\n}")
+    return "\n".join(head) + "\n" + "\n".join(body) + _DRIVER

@@ -1,0 +1,256 @@
+"""Residual generation: ARRs of a bundle evaluated on measured data.
+
+>>> from rpinn.elimination.fdi.residuals import ResidualGenerator        # doctest: +SKIP
+>>> gen = ResidualGenerator(bundle, {"alpha": 200.0, "b1": 0.01})        # doctest: +SKIP
+>>> res = gen.evaluate(data)       # res.values["ARR1"], res.valid["ARR1"]  # doctest: +SKIP
+
+The residual of ``ARR: expr = 0`` at time ``t`` is ``expr`` evaluated on the
+jets estimated from the samples (values and derivatives, by a swappable
+:class:`~rpinn.elimination.fdi.differentiators.Differentiator`). It is ~0 on
+fault-free data up to noise and derivative-estimation error. Near an input
+jump an input's derivative does not exist and smoothing estimates are biased,
+so every residual is *masked* there (``valid`` False), never reported as an
+alarm; the same holds for the first and last few samples where the estimates
+are extrapolated. Jump times come from the data set (simulation sidecar), from
+the caller, or are detected in the input columns.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from ..ast import ArrBundle
+from ..errors import DataError, FormatError
+from . import kernels as K
+from .differentiators import Differentiator, make_differentiator
+from .evaluate import BLOCK, CompiledArr
+
+
+@dataclass
+class Residuals:
+    """Residuals of several ARRs on one record.
+
+    Attributes
+    ----------
+    t : ndarray
+        Sample times.
+    values : dict
+        ARR name -> residual array (same length as ``t``).
+    valid : dict
+        ARR name -> boolean array, False where the residual is masked (input
+        jumps, record edges, non-finite estimates).
+    jump_times : list of float
+        Input jump times used for masking.
+    jump_source : str
+        Where the jump times came from (``data``, ``given``, ``detected in U``, ``none``).
+    differentiator : dict
+        Description of the differentiator used.
+    """
+
+    t: np.ndarray
+    values: dict[str, np.ndarray]
+    valid: dict[str, np.ndarray]
+    jump_times: list[float] = field(default_factory=list)
+    jump_source: str = "none"
+    differentiator: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.values)
+
+    def masked_fraction(self, name: str) -> float:
+        return float(1.0 - np.mean(self.valid[name]))
+
+
+def parameter_values(bundle: ArrBundle, given: Mapping[str, float] | None = None) -> dict[str, float]:
+    """Parameter values: ``given`` overrides the bundle's ``true`` values; unknown names are an error."""
+    known = {p["name"]: p for p in bundle.parameters}
+    out = {n: float(p["true"]) for n, p in known.items() if p.get("true") is not None}
+    for name, value in sorted((given or {}).items()):
+        if name not in known:
+            raise FormatError(f"parameter {name!r} is not a parameter of {bundle.system}",
+                              where="parameters", fix=f"use one of: {', '.join(sorted(known)) or '(none)'}")
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise FormatError(f"parameter {name!r} has non-numeric value {value!r}", where="parameters",
+                              fix="give a number") from None
+        if not np.isfinite(v):
+            raise FormatError(f"parameter {name!r} is {v!r}", where="parameters", fix="give a finite number")
+        out[name] = v
+    return out
+
+
+def _columns(data: Any) -> tuple[np.ndarray, dict[str, np.ndarray], list[float] | None, str | None]:
+    """(t, columns, jump_times or None, path) of a DataSet-like object or a mapping with key 't'."""
+    if isinstance(data, Mapping):
+        if "t" not in data:
+            raise DataError("no time column 't'", fix="pass a mapping with a 't' array and one array per signal")
+        cols = {k: v for k, v in data.items() if k not in ("t", "jump_times")}
+        jumps = data.get("jump_times")
+        return np.asarray(data["t"], dtype=float), cols, (list(jumps) if jumps is not None else None), None
+    t = getattr(data, "t", None)
+    if t is None:
+        raise DataError(f"cannot read data from a {type(data).__name__}",
+                        fix="pass a DataSet (rpinn.elimination.data.load_data) or a dict with 't'")
+    cols: dict[str, np.ndarray] = {}
+    for group in ("outputs", "inputs"):
+        part = getattr(data, group, None) or {}
+        cols.update(dict(part))
+    jumps = getattr(data, "jump_times", None)
+    if isinstance(jumps, Mapping):  # DataSet: input name -> jump times (sidecar, or detected by load_data)
+        jumps = sorted({float(x) for times in jumps.values() for x in times})
+    return (np.asarray(t, dtype=float), cols, (list(jumps) if jumps is not None else None),
+            getattr(data, "path", None))
+
+
+class ResidualGenerator:
+    """Evaluate the ARRs of a bundle on data.
+
+    Parameters
+    ----------
+    bundle : ArrBundle
+        The ARRs (``rpinn derive --format json``).
+    parameters : mapping, optional
+        Parameter values; missing ones fall back to the bundle's ``true``
+        values (e.g. a simulated benchmark). Pass the ``parameters`` of a
+        ``rpinn learn`` result to use learned values.
+    arrs : sequence of str, optional
+        Names of the ARRs to evaluate (default: all, in bundle order).
+    differentiator : str or Differentiator, optional
+        ``savgol`` (default), ``spline``, or an instance.
+    block : int
+        Samples per evaluation block.
+
+    Raises
+    ------
+    FormatError
+        Unknown ARR name, unknown parameter, or a parameter without a value.
+    """
+
+    def __init__(self, bundle: ArrBundle, parameters: Mapping[str, float] | None = None, *,
+                 arrs: Sequence[str] | None = None, differentiator: str | Differentiator | None = None,
+                 block: int = BLOCK):
+        self.bundle = bundle
+        names = [a.name for a in bundle.arrs]
+        if not names:
+            raise FormatError(f"bundle for {bundle.system} has no ARRs", fix="the model has no redundancy to test")
+        if arrs is None:
+            chosen = names
+        else:
+            chosen = list(dict.fromkeys(arrs))
+            bad = [a for a in chosen if a not in names]
+            if bad:
+                raise FormatError(f"no ARR named {', '.join(map(repr, bad))}", where="--arrs",
+                                  fix=f"use some of: {', '.join(names)}")
+        self.arrs = [bundle.arr(n) for n in chosen]
+        self.parameters = parameter_values(bundle, parameters)
+        self.compiled = {a.name: CompiledArr(a.name, a.expr, self.parameters, bundle.constants, block=block)
+                         for a in self.arrs}
+        self.differentiator = make_differentiator(differentiator)
+        orders: dict[str, int] = {}
+        for c in self.compiled.values():
+            for name, d in c.jets:
+                orders[name] = max(orders.get(name, 0), d)
+        self.orders = dict(sorted(orders.items()))
+        self.differentiator.check_orders(self.orders)
+        self.inputs = [s for s in bundle.signal_names("input")]
+
+    @property
+    def names(self) -> list[str]:
+        return [a.name for a in self.arrs]
+
+    def _read(self, data: Any) -> tuple[np.ndarray, dict[str, np.ndarray], list[float] | None, str | None]:
+        t, cols, jumps, path = _columns(data)
+        if t.ndim != 1:
+            raise DataError("time column must be 1-D", file=path, where="t", fix="one time stamp per row")
+        needed = sorted(set(self.orders) | set(self.inputs))
+        for name in needed:
+            if name not in cols:
+                raise DataError(f"no column {name!r} (needed by the ARRs)", file=path, where=f"column {name}",
+                                fix=f"add a column {name!r}; the data have {', '.join(sorted(cols)) or 'none'}")
+            x = np.asarray(cols[name], dtype=float)
+            if x.shape != t.shape:
+                raise DataError(f"column {name!r} has {x.shape[0] if x.ndim else 0} rows, t has {len(t)}",
+                                file=path, where=f"column {name}", fix="give every column one value per time stamp")
+            bad = np.flatnonzero(~np.isfinite(x))
+            if len(bad):
+                raise DataError(f"column {name!r} has a non-finite value at row {int(bad[0]) + 1}", file=path,
+                                where=f"column {name}", fix="remove or interpolate NaN/inf samples")
+            cols[name] = x
+        return t, cols, jumps, path
+
+    def jets(self, data: Any) -> dict[tuple[str, int], np.ndarray]:
+        """The estimated jets the ARRs need (useful for plots and for the export check)."""
+        t, cols, jumps, _ = self._read(data)
+        return self.differentiator.jets(t, cols, self.orders, jumps or [])
+
+    def evaluate(self, data: Any, *, jump_times: Iterable[float] | None = None) -> Residuals:
+        """Residuals of the chosen ARRs on ``data`` (a DataSet or a dict with ``t`` and columns).
+
+        ``jump_times`` overrides the data's jump times; when neither is known
+        the input columns are scanned for steps (:func:`kernels.detect_jumps`).
+        """
+        t, cols, data_jumps, path = self._read(data)
+        if jump_times is not None:
+            jumps, source = sorted(float(x) for x in jump_times), "given"
+        elif data_jumps is not None:
+            jumps, source = sorted(float(x) for x in data_jumps), "data"
+        elif self.inputs:
+            found = sorted({j for u in self.inputs for j in K.detect_jumps(t, cols[u])})
+            jumps, source = found, f"detected in {', '.join(self.inputs)}"
+        else:
+            jumps, source = [], "none"
+        try:
+            jets = self.differentiator.jets(t, cols, self.orders, jumps)
+        except DataError as exc:
+            raise exc.with_file(path) if path else exc
+        base = self.differentiator.valid(t, jumps, self.orders)
+        values, valid = {}, {}
+        for name, comp in self.compiled.items():
+            with np.errstate(all="ignore"):
+                r = comp(jets)
+            values[name] = r
+            valid[name] = base & np.isfinite(r)
+        return Residuals(t=t, values=values, valid=valid, jump_times=jumps, jump_source=source,
+                         differentiator=self.differentiator.resolved(len(t), self.orders))
+
+
+def parameters_from_result(source: str | Mapping[str, Any]) -> dict[str, float]:
+    """Parameter values from a ``rpinn learn`` result (``{"parameters": {NAME: {"estimate": x}}}``).
+
+    Also accepts ``{"parameters": {NAME: x}}`` and a flat ``{NAME: x}``.
+
+    Raises
+    ------
+    FormatError
+        Unreadable file, or an entry without a numeric estimate (naming it).
+    """
+    import json
+
+    path = None
+    if isinstance(source, Mapping):
+        d: Any = source
+    else:
+        path = str(source)
+        try:
+            with open(path) as fh:
+                d = json.load(fh)
+        except FileNotFoundError:
+            raise FormatError("file not found", file=path, fix="give the result.json written by `rpinn learn`") from None
+        except (OSError, ValueError) as exc:
+            raise FormatError(f"cannot read the result ({exc})", file=path,
+                              fix="give the result.json written by `rpinn learn`") from None
+    pars = d.get("parameters", d) if isinstance(d, Mapping) else None
+    if not isinstance(pars, Mapping):
+        raise FormatError("no 'parameters' object", file=path, fix="give the result.json written by `rpinn learn`")
+    out = {}
+    for name, v in pars.items():
+        value = v.get("estimate") if isinstance(v, Mapping) else v
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+            raise FormatError(f"parameter {name!r} has no finite estimate ({value!r})", file=path,
+                              where=f"parameters.{name}", fix="re-run `rpinn learn`, or give --param NAME=VALUE")
+        out[str(name)] = float(value)
+    return out

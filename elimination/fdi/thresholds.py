@@ -1,0 +1,156 @@
+"""Thresholds calibrated on fault-free data, and alarms.
+
+Rule (documented in ``docs/fdi.md``): for each ARR ``j``, on the valid
+(unmasked) samples of a fault-free record,
+
+    threshold_j = margin · Q_q(|r_j|)
+
+with ``Q_q`` the empirical ``q``-quantile (default ``q = 0.999``, margin 2).
+The quantile ignores the few largest nominal values (a single outlier does
+not inflate the threshold) and the margin covers what one nominal record does
+not show (another noise realisation, slightly different operating points).
+An ARR *alarms* when ``|r_j| > threshold_j`` holds for ``persistence``
+consecutive valid samples (default 1); its first alarm time is the sample
+completing that run. The normalised residual ``|r_j| / threshold_j`` is what
+the plots show (1 is the threshold).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import DataError, FormatError
+from . import kernels as K
+from .residuals import Residuals
+
+QUANTILE = 0.999
+MARGIN = 2.0
+PERSISTENCE = 1
+MIN_SAMPLES = 50
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """Calibrated threshold of one ARR."""
+
+    arr: str
+    threshold: float
+    quantile_value: float
+    scale: float
+    n_samples: int
+
+
+@dataclass
+class Calibration:
+    """Thresholds of several ARRs and the rule that produced them."""
+
+    thresholds: dict[str, Threshold]
+    quantile: float = QUANTILE
+    margin: float = MARGIN
+    persistence: int = PERSISTENCE
+    source: str = ""
+
+    def rule(self) -> str:
+        return (f"threshold = {self.margin:g} x {self.quantile:g}-quantile of |r| on fault-free data"
+                f"{'' if self.persistence <= 1 else f'; alarm after {self.persistence} samples in a row'}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"quantile": self.quantile, "margin": self.margin, "persistence": self.persistence,
+                "source": self.source, "rule": self.rule(),
+                "thresholds": {k: asdict(v) for k, v in self.thresholds.items()}}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "Calibration":
+        try:
+            th = {k: Threshold(**v) for k, v in d["thresholds"].items()}
+            return cls(thresholds=th, quantile=float(d["quantile"]), margin=float(d["margin"]),
+                       persistence=int(d["persistence"]), source=str(d.get("source", "")))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise FormatError(f"bad calibration record ({exc})", fix="write it with Calibration.to_dict()") from None
+
+
+def calibrate(nominal: Residuals, *, quantile: float = QUANTILE, margin: float = MARGIN,
+              persistence: int = PERSISTENCE, source: str = "", window: tuple[float, float] | None = None,
+              min_samples: int = MIN_SAMPLES) -> Calibration:
+    """Thresholds from residuals of fault-free data.
+
+    Parameters
+    ----------
+    nominal : Residuals
+        Residuals on a record known to be fault-free.
+    quantile, margin, persistence
+        The rule's constants (see the module docstring).
+    source : str
+        Human-readable description of the calibration data (shown in reports).
+    window : (t0, t1), optional
+        Use only samples with ``t0 <= t <= t1`` (an initial window declared fault-free).
+    min_samples : int
+        Fewest valid samples accepted per ARR.
+
+    Raises
+    ------
+    DataError
+        Bad rule constants, or too few valid samples to calibrate an ARR.
+    """
+    if not 0.5 <= quantile <= 1.0:
+        raise DataError(f"quantile {quantile!r} must be in [0.5, 1]", where="calibration", fix="e.g. 0.999")
+    if not (np.isfinite(margin) and margin >= 1.0):
+        raise DataError(f"margin {margin!r} must be >= 1", where="calibration", fix="e.g. 2")
+    if int(persistence) < 1:
+        raise DataError(f"persistence {persistence!r} must be >= 1", where="calibration", fix="e.g. 1")
+    sel = np.ones(len(nominal.t), dtype=bool)
+    if window is not None:
+        sel = (nominal.t >= window[0]) & (nominal.t <= window[1])
+    out = {}
+    for name in nominal.names:
+        r = np.abs(nominal.values[name][nominal.valid[name] & sel])
+        if len(r) < min_samples:
+            raise DataError(f"only {len(r)} usable fault-free samples for {name} (need {min_samples})",
+                            where="calibration", fix="calibrate on a longer fault-free record, or mask less "
+                            "(smaller differentiator window)")
+        q = float(np.quantile(r, quantile))
+        scale = float(1.482602218505602 * np.median(r))  # robust sigma of a zero-mean residual
+        thr = margin * q
+        if thr == 0.0:  # exact data: anything nonzero beyond rounding is an alarm
+            thr = float(np.finfo(float).eps) * max(1.0, float(np.max(r)))
+        out[name] = Threshold(arr=name, threshold=thr, quantile_value=q, scale=scale, n_samples=int(len(r)))
+    return Calibration(thresholds=out, quantile=quantile, margin=margin, persistence=int(persistence),
+                       source=source)
+
+
+@dataclass(frozen=True)
+class Alarm:
+    """Detection outcome of one ARR on one record."""
+
+    arr: str
+    alarm: bool
+    first_alarm: float | None
+    threshold: float
+    peak_ratio: float
+    masked_fraction: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"alarm": self.alarm, "first_alarm": self.first_alarm, "threshold": self.threshold,
+                "peak_ratio": self.peak_ratio, "masked_fraction": self.masked_fraction}
+
+
+def detect(residuals: Residuals, calibration: Calibration, *, after: float | None = None) -> dict[str, Alarm]:
+    """Alarms of every ARR of ``residuals`` against the calibrated thresholds.
+
+    ``after`` ignores samples before that time (e.g. the calibration window).
+    """
+    out = {}
+    sel = np.ones(len(residuals.t), dtype=bool) if after is None else residuals.t > after
+    for name in residuals.names:
+        if name not in calibration.thresholds:
+            raise DataError(f"no threshold for {name}", where="calibration",
+                            fix="calibrate with the same ARRs as you evaluate")
+        thr = calibration.thresholds[name].threshold
+        r, valid = residuals.values[name], residuals.valid[name] & sel
+        first = K.first_alarm(residuals.t, r, valid, thr, calibration.persistence)
+        peak = float(np.max(np.abs(r[valid])) / thr) if np.any(valid) else 0.0
+        out[name] = Alarm(arr=name, alarm=first is not None, first_alarm=first, threshold=thr,
+                          peak_ratio=peak, masked_fraction=residuals.masked_fraction(name))
+    return out

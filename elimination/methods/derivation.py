@@ -1,0 +1,142 @@
+"""Successive derivation and substitution (the paper's Section III-A).
+
+Algorithm
+---------
+1. Prolong the MSO's equations as its differentiation plan says
+   (``D^k e`` for every planned ``k``): ``M + 1`` polynomial equations in
+   ``M`` unknown jets for an MSO.
+2. Match unknown jets to equations (a maximum matching that prefers
+   equations *linear* in their unknown); the unmatched equation is the
+   residual. Order the matched pairs causally (strongly connected components
+   of the "uses the unknown solved by" graph, in topological order).
+3. In that order, eliminate each unknown jet ``x`` with its matched equation
+   ``p`` from every other equation ``q`` that contains it:
+   ``q ← res_x(q, p)``. When ``p = a·x + b`` is linear in ``x`` this *is*
+   substitution of ``x = −b/a`` followed by clearing the denominator
+   (``res_x(q, p) = ± a^deg q · q(−b/a)``). When ``x`` enters only
+   non-linearly (``w1`` through the squared contact law) the resultant
+   eliminates it without choosing a root: it is the product of ``q`` over all
+   roots of ``p``, so the relation holds on every branch of the state space.
+   ``sympy.solve`` is never used to pick a branch.
+4. What is left of the residual equation is free of unknowns; its essential
+   factor (:mod:`._factors`) in canonical form is the ARR.
+
+Exact arithmetic runs on FLINT's ``fmpz_mpoly`` (:mod:`._ring`); the clock
+is polled between resultants, whose sizes are checked against the
+expression budget.
+
+References
+----------
+.. [1] M. Staroswiecki, G. Comtet-Varga, "Analytical redundancy relations for
+   fault detection and isolation in algebraic dynamic systems", Automatica
+   37 (2001) 687–699 — elimination by successive derivation.
+.. [2] The R-PINN paper (seed), Section III-A, Steps I–II, eqs. (2)–(8).
+"""
+from __future__ import annotations
+
+import networkx as nx
+import sympy as sp
+
+from ..canonical import canonical
+from ..errors import BudgetExceededError, EliminationError
+from ._factors import essential_part
+from ._ring import Ring, free_of, primitive
+from ._system import prolonged_system, sort_relations
+from .base import Budget, Clock, EliminationMethod, EliminationProblem, register
+
+
+def causal_matching(ring: Ring, polys: list, unknowns: list[sp.Symbol], where: str) -> list[tuple[int, sp.Symbol]]:
+    """``[(equation index, unknown jet)]`` in causal (solve) order.
+
+    A maximum matching covering every unknown jet, with linear occurrences
+    preferred (weight 10 against 1), then the strongly connected components of
+    the dependency graph in topological order.
+    """
+    G = nx.Graph()
+    eq_nodes = [("e", i) for i in range(len(polys))]
+    G.add_nodes_from(eq_nodes)
+    G.add_nodes_from(("x", u.name) for u in unknowns)
+    for i, p in enumerate(polys):
+        for u in unknowns:
+            d = ring.degree(p, u)
+            if d > 0:
+                G.add_edge(("e", i), ("x", u.name), weight=10 if d == 1 else 1)
+    matching = nx.max_weight_matching(G, maxcardinality=True)
+    by_unknown = {}
+    for a, b in matching:
+        e, x = (a, b) if a[0] == "e" else (b, a)
+        by_unknown[x[1]] = e[1]
+    missing = [u.name for u in unknowns if u.name not in by_unknown]
+    if missing:
+        raise EliminationError(f"the prolonged equations cannot determine {', '.join(missing)}",
+                               where=where, fix="the differentiation plan is not structurally solvable; "
+                               "check the MSO and its plan")
+    sym = {u.name: u for u in unknowns}
+    eq_of = {by_unknown[u.name]: u for u in unknowns}
+    D = nx.DiGraph()
+    D.add_nodes_from(sorted(eq_of))
+    for i, u in sorted(eq_of.items()):
+        for j, v in sorted(eq_of.items()):
+            if i != j and ring.degree(polys[i], v) > 0:
+                D.add_edge(j, i)  # equation i uses the unknown solved by j
+    C = nx.condensation(D)
+    order = []
+    for c in nx.lexicographical_topological_sort(C, key=lambda c: min(C.nodes[c]["members"])):
+        for i in sorted(C.nodes[c]["members"]):
+            order.append((i, sym[eq_of[i].name]))
+    return order
+
+
+@register
+class Derivation(EliminationMethod):
+    """Successive derivation and substitution; resultants where an unknown enters non-linearly."""
+
+    name = "derivation"
+    whole_model = False
+
+    def eliminate(self, problem: EliminationProblem, budget: Budget = Budget()) -> list[sp.Expr]:
+        clock = Clock(budget, f"{self.name} on {problem.name}")
+        model = problem.model
+        system = prolonged_system(problem, clock)
+        where = f"{self.name} on {problem.name}"
+        ring = Ring(system.unknown_jets + system.known_jets + system.coefficients)
+        polys = [primitive(ring.from_sympy(p)) for p in system.polys]
+        unknowns = list(system.unknown_jets)
+        unknown_idx = {ring.index[u] for u in unknowns}
+        signal_idx = {ring.index[s] for s in system.known_jets}
+        alive = set(range(len(polys)))
+        for i, x in causal_matching(ring, polys, unknowns, where):
+            clock.check(f"elimination of {x.name}")
+            pivot = i
+            if ring.degree(polys[i], x) <= 0:  # x vanished from its equation: take the simplest other one
+                cands = [j for j in sorted(alive) if ring.degree(polys[j], x) > 0]
+                if not cands:
+                    continue
+                pivot = min(cands, key=lambda j: (ring.degree(polys[j], x), len(polys[j])))
+            p = polys[pivot]
+            alive.discard(pivot)
+            for j in sorted(alive):
+                if ring.degree(polys[j], x) > 0:
+                    clock.check(f"elimination of {x.name}")
+                    q = primitive(polys[j].resultant(p, ring.name(x)))
+                    if len(q) > budget.max_terms:
+                        raise BudgetExceededError(
+                            f"expression size budget exceeded: {len(q)} terms > {budget.max_terms} "
+                            f"while eliminating {x.name}", where=where,
+                            fix="raise the expression budget, or try another --method")
+                    polys[j] = q
+        out = []
+        for j in sorted(alive):
+            q = polys[j]
+            if q.is_zero():
+                continue
+            if not free_of(ring, q, unknown_idx):
+                raise EliminationError("an unknown survived elimination", where=where,
+                                       fix="this is a bug in rpinn; please report it")
+            clock.check("factorisation")
+            rel = essential_part(ring, q, signal_idx, model, where)
+            out.append(canonical(ring.to_sympy(rel), model.signals))
+        if not out:
+            raise EliminationError("no relation left after elimination (the equations are dependent)",
+                                   where=where, fix="check the MSO; try --method groebner")
+        return sort_relations(out, model)

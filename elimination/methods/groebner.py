@@ -1,0 +1,234 @@
+"""Gröbner-basis elimination: every jet an algebraic indeterminate.
+
+Algorithm
+---------
+1. Prolong the MSO's equations as planned (or, for a whole model, every
+   equation uniformly to order ``k = 0, 1, …`` until the first order whose
+   basis has elements free of unknowns; those are returned — for a model
+   with several outputs that may be fewer than one io-equation per output,
+   and the next uniform order is usually far too expensive: use ``ritt``
+   for the complete set).
+2. Order the indeterminates lex with the unknown jets highest (higher
+   derivatives first), then the known signal jets, then the parameters and
+   constants (``coefficients="variables"``, the default: parameters are the
+   lowest variables, so the computation stays in ``Z[…]`` on FLINT), or with
+   parameters and constants in the coefficient field ``QQ(λ, c)``
+   (``coefficients="field"``, sympy's ``groebner``; slower, see
+   ``bench/groebner_domain.py``).
+3. Where a leading coefficient (initial) of an input polynomial depends on
+   jets, saturate by it (Rabinowitsch: add ``z·h − 1``), so that components
+   on which an initial vanishes do not pollute the elimination ideal.
+4. Buchberger's algorithm with the Gebauer–Möller pair criteria and the
+   normal selection strategy (smallest lcm degree first), written here in
+   Python around FLINT's S-polynomial and reduction (C) so that the clock is
+   polled between pairs; the basis is then inter-reduced.
+5. By the elimination theorem, the basis elements free of unknown jets
+   generate the elimination ideal; their essential factors
+   (:mod:`._factors`), canonical, are the relations (smallest first).
+
+References
+----------
+.. [1] B. Buchberger (1965); T. Becker, V. Weispfenning, *Gröbner Bases*,
+   Springer 1993, §5.5 (algorithm GRÖBNERNEW2, procedure UPDATE).
+.. [2] D. Cox, J. Little, D. O'Shea, *Ideals, Varieties, and Algorithms*,
+   Ch. 3 §1 (elimination theorem) and §2 (saturation).
+"""
+from __future__ import annotations
+
+from typing import ClassVar
+
+import flint
+import sympy as sp
+
+from ..canonical import canonical
+from ..errors import BudgetExceededError, EliminationError
+from ..jets import split
+from ._factors import essential_part
+from ._ring import Ring, free_of, primitive
+from ._system import ProlongedSystem, prolonged_system, sort_relations, time_limit, uniform_system
+from .base import Budget, Clock, EliminationMethod, EliminationProblem, register
+
+
+def _divides(a: tuple, b: tuple) -> bool:
+    return all(x <= y for x, y in zip(a, b))
+
+
+def _lcm(a: tuple, b: tuple) -> tuple:
+    return tuple(max(x, y) for x, y in zip(a, b))
+
+
+def _disjoint(a: tuple, b: tuple) -> bool:
+    return all(x == 0 or y == 0 for x, y in zip(a, b))
+
+
+def buchberger(ring: Ring, polys: list, clock: Clock, budget: Budget, where: str,
+               stop=None) -> list:
+    """Reduced Gröbner basis of ``polys`` in ``ring``'s lex order.
+
+    ``stop(h)``: optional early exit, called with each new basis element.
+    """
+    store: list = []   # every polynomial ever added
+    lm: list[tuple] = []
+    active: list[int] = []
+    pairs: set[tuple[int, int]] = set()
+
+    def update(t: int):
+        nonlocal active, pairs
+        h = lm[t]
+        C = [(g, t) for g in active]
+        D = []
+        while C:
+            g1, _ = C.pop(0)
+            l1 = _lcm(h, lm[g1])
+            if _disjoint(h, lm[g1]) or not any(
+                    _divides(_lcm(h, lm[g2]), l1) for g2, _ in C + D):
+                D.append((g1, t))
+        E = {(g, t) for g, _ in D if not _disjoint(h, lm[g])}
+        keep = set()
+        for (g1, g2) in pairs:
+            l12 = _lcm(lm[g1], lm[g2])
+            if not _divides(h, l12) or _lcm(lm[g1], h) == l12 or _lcm(lm[g2], h) == l12:
+                keep.add((g1, g2))
+        pairs = keep | E
+        active = [g for g in active if not _divides(h, lm[g])] + [t]
+
+    def add(p):
+        store.append(p)
+        lm.append(ring.leading_monomial(p))
+        update(len(store) - 1)
+
+    for p in sorted((primitive(q) for q in polys if not q.is_zero()), key=lambda q: (ring.leading_monomial(q), len(q))):
+        r = p.reduction_primitive_part(flint.fmpz_mpoly_vec([store[g] for g in active], ring.ctx)) if active else p
+        if not r.is_zero():
+            add(primitive(r))
+    while pairs:
+        clock.check("Gröbner basis")
+        i, j = min(pairs, key=lambda ij: (sum(_lcm(lm[ij[0]], lm[ij[1]])), _lcm(lm[ij[0]], lm[ij[1]]), ij))
+        pairs.discard((i, j))
+        s = store[i].spoly(store[j])
+        if s.is_zero():
+            continue
+        h = s.reduction_primitive_part(flint.fmpz_mpoly_vec([store[g] for g in active], ring.ctx))
+        if h.is_zero():
+            continue
+        h = primitive(h)
+        if len(h) > budget.max_terms:
+            raise BudgetExceededError(f"expression size budget exceeded: {len(h)} terms > {budget.max_terms} "
+                                      "in the Gröbner basis", where=where,
+                                      fix="raise the expression budget, or try another --method")
+        add(h)
+        if stop is not None and stop(h):
+            break
+    basis = flint.fmpz_mpoly_vec([store[g] for g in active], ring.ctx)
+    clock.check("Gröbner basis")
+    if stop is None:
+        basis = basis.autoreduction(groebner=True)
+    return [primitive(basis[k]) for k in range(len(basis))]
+
+
+def _order_unknowns(unknowns: tuple[sp.Symbol, ...]) -> list[sp.Symbol]:
+    """Unknown jets, highest derivatives first (then by name)."""
+    return sorted(unknowns, key=lambda s: (-split(s)[1], split(s)[0]))
+
+
+def _order_known(known: tuple[sp.Symbol, ...], model) -> list[sp.Symbol]:
+    """Known jets in the orderly ranking: higher derivatives first, then outputs (declared order) above inputs."""
+    rank = {n: i for i, n in enumerate(model.known_signals)}
+    return sorted(known, key=lambda s: (-split(s)[1], rank[split(s)[0]]))
+
+
+def leader(expr: sp.Expr, model) -> sp.Symbol:
+    """Highest known jet of a relation in the orderly ranking of :func:`_order_known`."""
+    jets = [s for s in expr.free_symbols if s.name not in model.parameters and s.name not in model.constants]
+    return _order_known(tuple(jets), model)[0]
+
+
+@register
+class Groebner(EliminationMethod):
+    """Lex Gröbner basis of the prolonged system; unknown-free basis elements are the ARRs.
+
+    Parameters
+    ----------
+    coefficients : {"variables", "field"}
+        Parameters and constants as the lowest lex variables (FLINT, default)
+        or in the coefficient field ``QQ(params, constants)`` (sympy).
+    saturate : bool
+        Saturate by the jet-dependent initials of the input polynomials.
+    """
+
+    name = "groebner"
+    whole_model: ClassVar[bool] = True
+
+    def __init__(self, coefficients: str = "variables", saturate: bool = True):
+        if coefficients not in ("variables", "field"):
+            raise ValueError("coefficients must be 'variables' or 'field'")
+        self.coefficients = coefficients
+        self.saturate = saturate
+
+    # -- one prolonged system -> relations --------------------------------
+    def _relations(self, system: ProlongedSystem, problem: EliminationProblem, clock: Clock,
+                   budget: Budget, where: str) -> list[sp.Expr]:
+        model = problem.model
+        unknowns = _order_unknowns(system.unknown_jets)
+        if self.coefficients == "field":
+            return self._relations_sympy(system, unknowns, problem, clock, where)
+        z = sp.Dummy("z")
+        ring = Ring([z] + unknowns + _order_known(system.known_jets, model) + list(system.coefficients))
+        polys = [primitive(ring.from_sympy(p)) for p in system.polys]
+        unknown_idx = {ring.index[u] for u in unknowns} | {0}
+        signal_idx = {ring.index[s] for s in system.known_jets}
+        coeff_idx = {ring.index[c] for c in system.coefficients}
+        if self.saturate:
+            h = ring.ctx.from_dict({tuple([0] * ring.nvars): 1})
+            for p in polys:
+                lead = min(ring.support(p))
+                init = ring.coefficient_in(p, ring.symbols[lead], ring.degree(p, ring.symbols[lead]))
+                if not free_of(ring, init, set(range(ring.nvars)) - coeff_idx):
+                    for f, _e in init.factor()[1]:
+                        if not free_of(ring, f, set(range(ring.nvars)) - coeff_idx):
+                            h *= f
+            if not h.is_constant():
+                polys.append(ring.gen(z) * h - 1)
+        basis = buchberger(ring, polys, clock, budget, where)
+        out = []
+        for g in basis:
+            if free_of(ring, g, unknown_idx) and ring.support(g) & signal_idx:
+                clock.check("factorisation")
+                rel = essential_part(ring, g, signal_idx, model, where)
+                out.append(canonical(ring.to_sympy(rel), model.signals))
+        return sort_relations(out, model)
+
+    def _relations_sympy(self, system, unknowns, problem, clock, where):
+        model = problem.model
+        gens = unknowns + _order_known(system.known_jets, model)
+        domain = sp.QQ.frac_field(*system.coefficients) if system.coefficients else sp.QQ
+        with time_limit(clock, "Gröbner basis (sympy)"):
+            G = sp.groebner(list(system.polys), *gens, order="lex", domain=domain)
+        known = set(system.known_jets)
+        out = []
+        for g in G.exprs:
+            fs = g.free_symbols
+            if fs & known and not fs & set(unknowns):
+                num = sp.numer(sp.together(g))
+                ring = Ring(list(system.known_jets) + list(system.coefficients))
+                rel = essential_part(ring, ring.from_sympy(num), {ring.index[s] for s in system.known_jets},
+                                     model, where)
+                out.append(canonical(ring.to_sympy(rel), model.signals))
+        return sort_relations(out, model)
+
+    def eliminate(self, problem: EliminationProblem, budget: Budget = Budget()) -> list[sp.Expr]:
+        where = f"{self.name} on {problem.name}"
+        clock = Clock(budget, where)
+        if problem.plan is not None:
+            out = self._relations(prolonged_system(problem, clock), problem, clock, budget, where)
+            if not out:
+                raise EliminationError("the Gröbner basis has no element free of unknowns", where=where,
+                                       fix="the MSO's plan does not eliminate every unknown; check it")
+            return out
+        # whole model: prolong uniformly until an unknown-free basis element appears
+        for k in range(budget.max_order + 1):
+            out = self._relations(uniform_system(problem, k, clock), problem, clock, budget, where)
+            if out:
+                return out
+        raise BudgetExceededError(f"prolongation order budget exceeded: no relation up to order {budget.max_order}",
+                                  where=where, fix="raise the order budget if the model really needs it")

@@ -1,0 +1,484 @@
+"""Model -> one compiled Python/numpy right-hand side (sympy only at compile time).
+
+At every evaluation of the right-hand side the simulator knows the state vector
+(each state ``s`` and its derivatives below the highest order ``n_s`` it has in
+the model), the inputs and the faults; it must find the algebraic variables and
+the highest state derivatives. These are matched to the model's dynamic and
+algebraic equations (a maximum bipartite matching, deterministic), the matched
+equations are put in causal order (strongly connected components of the
+dependency graph, topologically sorted: a block-lower-triangular form), and each
+block is solved
+
+* ``explicit``: one equation linear in its one unknown, ``v = -g/m``;
+* ``linear``: several equations jointly linear in their unknowns (``numpy.linalg.solve``);
+* ``newton``: nonlinear algebraic equations, Newton's method from the previous value.
+  At the first sample a scalar polynomial block takes the real root nearest the declared
+  initial value, or the only real root; with several real roots and no declared value the
+  simulation stops and names them (no root is ever picked silently).
+
+The blocks are printed as straight-line Python over floats and ``exec``-compiled once
+into ``stage`` (one evaluation, for adaptive solvers and initialisation) and
+``integrate`` (the whole fixed-step RK4 loop with the right-hand side inlined four
+times per step, so the time loop runs no function calls and no sympy).
+
+References
+----------
+Pantelides, C. C. (1988). The consistent initialization of differential-algebraic
+systems. SIAM J. Sci. Stat. Comput. 9(2), 213-231 (matching and block ordering).
+Duff, I. S., Reid, J. K. (1978). An implementation of Tarjan's algorithm for the
+block triangularization of a matrix. ACM TOMS 4(2), 137-147.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import networkx as nx
+import numpy as np
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+from ..errors import SimulationError
+from ..jets import constant, jet, jets_in
+
+_PRINTER = PythonCodePrinter({"standard": "python3"})
+_NEWTON_TOL = 1e-12
+_NEWTON_MAX = 60
+
+
+class NumericFailure(Exception):
+    """Raised inside compiled code (Newton or a linear solve failed); carries a description."""
+
+
+@dataclass(frozen=True)
+class Block:
+    """Equations solved together for their unknowns, in causal order."""
+
+    equations: tuple[str, ...]
+    variables: tuple[str, ...]
+    method: str
+
+
+@dataclass
+class CompiledSystem:
+    """A model compiled for simulation (see the module docstring)."""
+
+    model_name: str
+    states: tuple[str, ...]
+    orders: dict[str, int]
+    ode: tuple[tuple[str, int], ...]
+    algebraic: tuple[str, ...]
+    inputs: tuple[str, ...]
+    faults: tuple[str, ...]
+    sensor_faults: dict[str, tuple[str, ...]]
+    parameters: tuple[str, ...]
+    blocks: tuple[Block, ...]
+    source: str
+    stage: Callable[..., Any]
+    integrate: Callable[..., Any]
+    outputs: Callable[..., Any]
+    newton_blocks: dict[int, Block] = field(default_factory=dict)
+
+    def ode_label(self, k: int) -> str:
+        s, j = self.ode[k]
+        return s if j == 0 else (f"der({s})" if j == 1 else f"der({s},{j})")
+
+
+def _der_label(s: str, k: int) -> str:
+    return f"der({s})" if k == 1 else f"der({s},{k})"
+
+
+def _p(expr: sp.Expr) -> str:
+    return _PRINTER.doprint(expr)
+
+
+def _fingerprint(model) -> tuple:
+    return (model.name, model.states, model.algebraic, model.inputs, tuple(model.outputs.items()),
+            tuple(sorted(model.constants.items())), tuple(model.parameters),
+            tuple((e.name, e.text) for e in model.equations), tuple(sorted(model.faults.items())))
+
+
+_CACHE: dict[tuple, CompiledSystem] = {}
+
+
+def compile_model(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
+    """Compile ``model`` (cached on its content).
+
+    ``driven`` names algebraic variables that are given as signals (like inputs) instead of
+    being solved for, e.g. an unknown disturbance that no equation determines.
+    """
+    key = (_fingerprint(model), tuple(driven))
+    if key not in _CACHE:
+        _CACHE[key] = _compile(model, tuple(driven))
+    return _CACHE[key]
+
+
+def _matching(eqs: list[str], cands: dict[str, list[str]]) -> dict[str, str]:
+    """Deterministic maximum bipartite matching (Kuhn's augmenting paths), eq -> variable.
+
+    Candidates are tried in the given order (explicitly solvable first)."""
+    owner: dict[str, str] = {}
+
+    def augment(e: str, seen: set[str]) -> bool:
+        for v in cands[e]:
+            if v in seen:
+                continue
+            seen.add(v)
+            if v not in owner or augment(owner[v], seen):
+                owner[v] = e
+                return True
+        return False
+
+    for e in eqs:
+        augment(e, set())
+    return {e: v for v, e in owner.items()}
+
+
+def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
+    where = model.path
+    states = model.states
+    alg = tuple(z for z in model.algebraic if z not in driven)
+    signal_names = tuple(model.inputs) + tuple(driven)
+    dae = [e for e in model.equations if e.kind != "output"]
+    orders = {s: max(jets_in(e.residual, {s}).get(s, 0) for e in dae) for s in states}
+    sub: dict[sp.Symbol, sp.Symbol] = {}
+    ode: list[tuple[str, int]] = []
+    labels: dict[sp.Symbol, str] = {}
+    for s in states:
+        for j in range(orders[s]):
+            sub[jet(s, j)] = sp.Symbol(f"x_{s}_{j}")
+            ode.append((s, j))
+        sub[jet(s, orders[s])] = d = sp.Symbol(f"d_{s}")
+        labels[d] = _der_label(s, orders[s])
+    for z in alg:
+        sub[jet(z)] = v = sp.Symbol(f"z_{z}")
+        labels[v] = z
+    for u in signal_names:
+        sub[jet(u)] = sp.Symbol(f"u_{u}")
+    for c in model.constants:
+        sub[constant(c)] = sp.Symbol(f"c_{c}")
+    for p in model.parameters:
+        sub[constant(p)] = sp.Symbol(f"p_{p}")
+    fault_sym = {f: sp.Symbol(f"f_{f}") for f in sorted(model.faults)}
+    eq_faults = tuple(f for f in sorted(model.faults) if model.equation(model.faults[f]).kind != "output")
+    sensor = {y: tuple(f for f in sorted(model.faults) if model.faults[f] == y) for y in model.outputs}
+
+    unknowns = [sub[jet(s, orders[s])] for s in states] + [sub[jet(z)] for z in alg]
+    index = {v: i for i, v in enumerate(unknowns)}
+    residual: dict[str, sp.Expr] = {}
+    degree: dict[str, dict[sp.Symbol, int]] = {}
+    for e in dae:
+        r = e.residual
+        for f in e.faults:
+            r = r - fault_sym[f] * e.denominator
+        for s in r.free_symbols:
+            if s not in sub and s not in fault_sym.values():
+                name = s.name
+                raise SimulationError(f"equation {e.name} uses {name}, which the simulator cannot provide",
+                                      file=where, where=f"equation {e.name}",
+                                      fix="equations may use states and their derivatives, algebraic "
+                                          "variables, inputs, constants and parameters")
+        r = sp.expand(r.xreplace(sub))
+        residual[e.name] = r
+        present = sorted((v for v in r.free_symbols if v in index), key=index.get)
+        degree[e.name] = {v: sp.degree(r, v) for v in present}
+        for v, k in degree[e.name].items():
+            if v.name.startswith("d_") and k > 1:
+                raise SimulationError(f"equation {e.name} is not linear in {labels[v]} (degree {k})",
+                                      file=where, where=f"equation {e.name}",
+                                      fix="the simulator needs every dynamic equation linear in the highest "
+                                          "derivatives; rewrite it in the form m*der(x) = f")
+    if len(dae) != len(unknowns):
+        raise SimulationError(f"the model has {len(dae)} dynamic and algebraic equations for {len(unknowns)} "
+                              f"unknowns ({', '.join(labels[v] for v in unknowns)})", file=where,
+                              where="equations", fix="a simulatable model has one equation per state derivative "
+                              "and per algebraic variable" + (
+                                  "; give the algebraic variables that no equation determines (e.g. an unknown "
+                                  "disturbance) as signals in simulation.inputs" if len(dae) < len(unknowns) else ""))
+    eq_names = [e.name for e in dae]
+    cands = {e: sorted(degree[e], key=lambda v: (degree[e][v] != 1, index[v])) for e in eq_names}
+    match = _matching(eq_names, cands)
+    if len(match) < len(eq_names):
+        free_e = [e for e in eq_names if e not in match]
+        free_v = [labels[v] for v in unknowns if v not in match.values()]
+        raise SimulationError(f"the equations are structurally singular: {', '.join(free_v)} cannot be "
+                              f"determined, while {', '.join(free_e)} over-determine the others",
+                              file=where, where=f"equation {free_e[0]}",
+                              fix="each state derivative and algebraic variable needs its own equation "
+                                  "(a high-index DAE, e.g. an algebraic constraint between states, is not supported)")
+    owner = {v: e for e, v in match.items()}
+    g = nx.DiGraph()
+    g.add_nodes_from(eq_names)
+    for e in eq_names:
+        for v in degree[e]:
+            if owner[v] != e:
+                g.add_edge(owner[v], e)
+    cond = nx.condensation(g)
+    pos = {e: i for i, e in enumerate(eq_names)}
+    order = list(nx.lexicographical_topological_sort(
+        cond, key=lambda c: min(pos[e] for e in cond.nodes[c]["members"])))
+    blocks: list[Block] = []
+    body_loop: list[str] = []
+    body_init: list[str] = []
+    newton_blocks: dict[int, Block] = {}
+    for c in order:
+        members = sorted(cond.nodes[c]["members"], key=pos.get)
+        vars_ = [match[e] for e in members]
+        rs = [residual[e] for e in members]
+        bi = len(blocks)
+        label_vars = tuple(labels[v] for v in vars_)
+        if len(members) == 1:
+            v, r = vars_[0], rs[0]
+            if degree[members[0]][v] == 1:
+                m, g0 = sp.Poly(r, v).all_coeffs()
+                blocks.append(Block(tuple(members), label_vars, "explicit"))
+                line = _explicit(v, m, g0)
+                body_loop.append(line)
+                body_init.append(line)
+                continue
+            if v.name.startswith("d_"):  # pragma: no cover - excluded by the degree check above
+                raise SimulationError("nonlinear in a derivative", file=where)
+            blk = Block(tuple(members), label_vars, "newton")
+            blocks.append(blk)
+            newton_blocks[bi] = blk
+            coeffs = sp.Poly(r, v).all_coeffs()
+            newton = _newton1(bi, v, r)
+            body_loop.extend(newton)
+            body_init.append(f"{v} = _pick({bi}, ({', '.join(_p(k) for k in coeffs)},), {v}, log)")
+            body_init.extend(newton)
+            continue
+        poly_deg = max(sp.Poly(r, *vars_).total_degree() for r in rs)
+        if poly_deg <= 1:
+            blocks.append(Block(tuple(members), label_vars, "linear"))
+            lines = _linear(bi, vars_, rs)
+            body_loop.extend(lines)
+            body_init.extend(lines)
+            continue
+        ders = [labels[v] for v in vars_ if v.name.startswith("d_")]
+        if ders:
+            raise SimulationError(f"equations {', '.join(members)} couple {', '.join(ders)} nonlinearly with "
+                                  f"algebraic variables", file=where, where=f"equation {members[0]}",
+                                  fix="the simulator needs the highest derivatives to enter linearly")
+        blk = Block(tuple(members), label_vars, "newton")
+        blocks.append(blk)
+        newton_blocks[bi] = blk
+        lines = _newton_n(bi, vars_, rs)
+        body_loop.extend(lines)
+        body_init.append(f"_require({bi}, ({', '.join(map(str, vars_))},))")
+        body_init.extend(lines)
+
+    xs = [f"x_{s}_{j}" for s, j in ode]
+    derivs = [f"x_{s}_{j + 1}" if j + 1 < orders[s] else f"d_{s}" for s, j in ode]
+    zs = [f"z_{z}" for z in alg]
+    us = [f"u_{u}" for u in signal_names]
+    fs = [f"f_{f}" for f in eq_faults]
+    ps = [f"p_{p}" for p in model.parameters]
+    consts = [f"c_{c} = {float(v)!r}" for c, v in model.constants.items()]
+    src = _stage_source(consts, xs, us, fs, ps, zs, derivs, body_init, body_loop)
+    src += "\n\n" + _integrate_source(consts, xs, us, fs, ps, zs, derivs, body_loop)
+    namespace = _namespace(model, newton_blocks)
+    exec(compile(src, f"<rpinn simulation of {model.name}>", "exec"), namespace)  # noqa: S102 - generated here
+    outputs = _outputs(model, sensor)
+    return CompiledSystem(model.name, states, orders, tuple(ode), alg, signal_names, eq_faults, sensor,
+                          tuple(model.parameters), tuple(blocks), src, namespace["stage"], namespace["integrate"],
+                          outputs, newton_blocks)
+
+
+def _explicit(v, m, g0) -> str:
+    if m == 1:
+        return f"{v} = -({_p(g0)})"
+    if m == -1:
+        return f"{v} = {_p(g0)}"
+    return f"{v} = -({_p(g0)})/({_p(m)})"
+
+
+def _newton1(bi: int, v, r) -> list[str]:
+    dr = sp.diff(r, v)
+    return [
+        "_n = 0",
+        "while True:",
+        f"    _r = {_p(r)}",
+        f"    _j = {_p(dr)}",
+        "    if not (_j != 0.0):",
+        f"        raise _NF({bi}, 'zero or non-finite slope')",
+        "    _s = _r/_j",
+        f"    {v} = {v} - _s",
+        f"    if abs(_s) <= {_NEWTON_TOL!r}*(1.0 + abs({v})):",
+        "        break",
+        "    _n += 1",
+        f"    if _n >= {_NEWTON_MAX}:",
+        f"        raise _NF({bi}, 'no convergence')",
+    ]
+
+
+def _linear(bi: int, vars_, rs) -> list[str]:
+    zero = {v: 0 for v in vars_}
+    a = [[_p(sp.Poly(r, *vars_).coeff_monomial(v)) for v in vars_] for r in rs]
+    b = [_p(r.xreplace(zero)) for r in rs]
+    rows = ", ".join("[" + ", ".join(row) + "]" for row in a)
+    return [f"{', '.join(map(str, vars_))}, = _solve({bi}, [{rows}], [{', '.join(b)}])"]
+
+
+def _newton_n(bi: int, vars_, rs) -> list[str]:
+    jac = [[_p(sp.diff(r, v)) for v in vars_] for r in rs]
+    names = ", ".join(map(str, vars_))
+    return [
+        "_n = 0",
+        "while True:",
+        f"    _st = _solve({bi}, [{', '.join('[' + ', '.join(row) + ']' for row in jac)}], "
+        f"[{', '.join(_p(-r) for r in rs)}])",
+        f"    {names}, = [_a + _b for _a, _b in zip(({names},), _st)]",
+        f"    if max(abs(_b)/(1.0 + abs(_a)) for _a, _b in zip(({names},), _st)) <= {_NEWTON_TOL!r}:",
+        "        break",
+        "    _n += 1",
+        f"    if _n >= {_NEWTON_MAX}:",
+        f"        raise _NF({bi}, 'no convergence')",
+    ]
+
+
+def _unpack(names: list[str], source: str) -> str:
+    return f"{', '.join(names)}, = {source}" if names else "pass"
+
+
+def _indent(lines: list[str], n: int) -> list[str]:
+    return [" " * n + ln for ln in lines]
+
+
+def _stage_source(consts, xs, us, fs, ps, zs, derivs, body_init, body_loop) -> str:
+    lines = ["def stage(X, U, F, P, Z, init=False, log=None):", *_indent(consts, 4),
+             *_indent([_unpack(xs, "X"), _unpack(us, "U"), _unpack(fs, "F"), _unpack(ps, "P"), _unpack(zs, "Z")], 4)]
+    if not zs:
+        lines.append("    _ = init, log")
+    lines += ["    if init:", *_indent(body_init or ["pass"], 8), "    else:"]
+    lines += _indent(body_loop or ["pass"], 8)
+    lines.append(f"    return [{', '.join(derivs)}], [{', '.join(zs)}]")
+    return "\n".join(lines)
+
+
+def _integrate_source(consts, xs, us, fs, ps, zs, derivs, body) -> str:
+    S = [f"S{k}" for k in range(len(xs))]
+    L = ["def integrate(X0, UA, UM, UB, FA, P, Z0, h, limit, n):", *_indent(consts, 4)]
+    L += _indent([_unpack(ps, "P"), _unpack(S, "X0"), _unpack(zs, "Z0"),
+                  _unpack([f"UA_{u}" for u in us], "UA"), _unpack([f"UM_{u}" for u in us], "UM"),
+                  _unpack([f"UB_{u}" for u in us], "UB"), _unpack([f"FA_{f}" for f in fs], "FA"),
+                  "h2 = 0.5*h", "h6 = h/6.0"], 4)
+    rec_x = [f"RX{k}" for k in range(len(xs))]
+    rec_z = [f"RZ{k}" for k in range(len(zs))]
+    L += _indent([f"{r} = [0.0]*n" for r in rec_x + rec_z] + ["k = 0", "try:"], 4)
+    loop: list[str] = ["for k in range(n):"]
+    inner: list[str] = []
+
+    def stage(x_of, u_src):
+        out = [f"{x} = {x_of(k)}" for k, x in enumerate(xs)]
+        out += [f"{u} = {u_src}_{u}[k]" for u in us]
+        return out + body
+
+    inner += [f"{f} = FA_{f}[k]" for f in fs]
+    inner += stage(lambda k: S[k], "UA")
+    inner += [f"{rec_x[k]}[k] = {S[k]}" for k in range(len(xs))] + [f"{rec_z[k]}[k] = {z}" for k, z in enumerate(zs)]
+    inner += ["if k == n - 1:", "    break"]
+    inner += [f"K1_{k} = {d}" for k, d in enumerate(derivs)]
+    inner += stage(lambda k: f"{S[k]} + h2*K1_{k}", "UM")
+    inner += [f"K2_{k} = {d}" for k, d in enumerate(derivs)]
+    inner += stage(lambda k: f"{S[k]} + h2*K2_{k}", "UM")
+    inner += [f"K3_{k} = {d}" for k, d in enumerate(derivs)]
+    inner += stage(lambda k: f"{S[k]} + h*K3_{k}", "UB")
+    inner += [f"K4_{k} = {d}" for k, d in enumerate(derivs)]
+    inner += [f"{S[k]} = {S[k]} + h6*(K1_{k} + 2.0*(K2_{k} + K3_{k}) + K4_{k})" for k in range(len(xs))]
+    check = " and ".join(f"-limit < {s} < limit" for s in S) or "True"
+    inner += [f"if not ({check}):", f"    return [{', '.join(rec_x)}], [{', '.join(rec_z)}], "
+              f"(k + 1, 'limit', [{', '.join(S)}])"]
+    loop += _indent(inner, 4)
+    L += _indent(loop, 8)
+    L += ["    except (ZeroDivisionError, OverflowError, ValueError, _NumericFailure) as exc:",
+          f"        return [{', '.join(rec_x)}], [{', '.join(rec_z)}], (k, exc, [{', '.join(S)}])",
+          f"    return [{', '.join(rec_x)}], [{', '.join(rec_z)}], None"]
+    return "\n".join(L)
+
+
+def _namespace(model, newton_blocks: dict[int, Block]) -> dict[str, Any]:
+    def nf(bi: int, why: str) -> NumericFailure:
+        blk = newton_blocks.get(bi)
+        what = (f"Newton's method for {', '.join(blk.variables)} (equations {', '.join(blk.equations)}) failed: "
+                f"{why}") if blk else f"solving block {bi} failed: {why}"
+        return NumericFailure(what)
+
+    def solve(bi: int, a, b):
+        try:
+            x = np.linalg.solve(np.asarray(a, dtype=float), -np.asarray(b, dtype=float))
+        except np.linalg.LinAlgError:
+            raise NumericFailure(f"the linear equations of block {bi} became singular") from None
+        return [float(v) for v in x]
+
+    def pick(bi: int, coeffs, guess: float, log) -> float:
+        blk = newton_blocks[bi]
+        c = np.asarray(coeffs, dtype=float)
+        nz = np.flatnonzero(c != 0)
+        if not np.all(np.isfinite(c)) or nz.size == 0:
+            raise SimulationError(f"equation {blk.equations[0]} has no defined root for {blk.variables[0]} at t = 0",
+                                  file=model.path, where=f"equation {blk.equations[0]}",
+                                  fix="check the initial values of the states")
+        roots = np.roots(c[nz[0]:])
+        scale = max(1.0, float(np.max(np.abs(roots)))) if roots.size else 1.0
+        real = sorted(float(r.real) for r in roots if abs(r.imag) <= 1e-9 * scale)
+        var, eq = blk.variables[0], blk.equations[0]
+        if not real:
+            raise SimulationError(f"no real solution for {var} at t = 0 (roots "
+                                  f"{', '.join(f'{r:.6g}' for r in roots)})", file=model.path, where=f"equation {eq}",
+                                  fix="check the initial states and inputs: the model is outside its valid region")
+        if guess == guess:  # declared initial value (not NaN)
+            chosen = min(real, key=lambda r: (abs(r - guess), r))
+            reason = f"nearest to the declared initial value {guess!r}"
+        elif len(real) == 1:
+            chosen, reason = real[0], "the only real root"
+        else:
+            raise SimulationError(f"{len(real)} real solutions for {var} at t = 0: "
+                                  f"{', '.join(f'{r:.6g}' for r in real)}", file=model.path, where=f"equation {eq}",
+                                  fix=f"choose one by declaring simulation.initial.{var} (the simulator follows the "
+                                      f"root nearest to it, then the previous value)")
+        if log is not None:
+            log.append({"variable": var, "equation": eq, "roots": real, "chosen": chosen, "reason": reason})
+        return chosen
+
+    def require(bi: int, values) -> None:
+        blk = newton_blocks[bi]
+        missing = [v for v, x in zip(blk.variables, values) if x != x]
+        if missing:
+            raise SimulationError(f"equations {', '.join(blk.equations)} are nonlinear in {', '.join(blk.variables)} "
+                                  f"jointly and need a starting point", file=model.path,
+                                  where=f"equation {blk.equations[0]}",
+                                  fix=f"declare simulation.initial values for {', '.join(missing)}")
+
+    return {"_NF": nf, "_NumericFailure": NumericFailure, "_solve": solve, "_pick": pick, "_require": require, "__builtins__": __builtins__}
+
+
+def _outputs(model, sensor):
+    args = ([sp.Symbol(f"x_{s}_0") for s in model.states] + [sp.Symbol(f"z_{z}") for z in model.algebraic]
+            + [sp.Symbol(f"u_{u}") for u in model.inputs] + [sp.Symbol(f"c_{c}") for c in model.constants]
+            + [sp.Symbol(f"p_{p}") for p in model.parameters])
+    zero_order = dict(zip([jet(s) for s in model.states] + [jet(z) for z in model.algebraic]
+                          + [jet(u) for u in model.inputs] + [constant(c) for c in model.constants]
+                          + [constant(p) for p in model.parameters], args))
+    exprs = []
+    for y in model.outputs:
+        eq = model.equation(y)
+        e = sp.sympify(eq.rhs).xreplace(zero_order)
+        exprs.append(e)
+    fn = sp.lambdify(args, exprs, modules="numpy")
+    names = tuple(model.outputs)
+    constants = [float(v) for v in model.constants.values()]
+
+    def outputs(states: dict, algebraic: dict, inputs: dict, params: dict, faults: dict) -> dict:
+        n = next(iter(states.values())).shape
+        vals = fn(*[states[s] for s in model.states], *[algebraic[z] for z in model.algebraic],
+                  *[inputs[u] for u in model.inputs], *constants, *[params[p] for p in model.parameters])
+        out = {}
+        for y, v in zip(names, vals):
+            v = np.broadcast_to(np.asarray(v, dtype=float), n).copy()
+            for f in sensor[y]:
+                if f in faults:
+                    v = v + faults[f]
+            out[y] = v
+        return out
+
+    return outputs

@@ -1,0 +1,239 @@
+"""The differentiation plan of an MSO: how often each equation is differentiated.
+
+Let ``M`` be an MSO set in the differential sense (derivatives belong to
+their variable). Differentiating equation ``e`` ``k`` times gives ``D^k e``,
+which structurally contains the jets ``x^(m+k) … x^(s+k)`` of every unknown
+``x`` that ``e`` contains at orders ``m … s`` (known signals likewise). For
+orders ``c = (c_e)`` the *prolonged system* is ``P(c) = {D^k e : 0 ≤ k ≤ c_e}``
+viewed algebraically: every jet is a separate variable.
+
+The plan is a ``c`` of least total ``Σ c_e`` for which ``P(c)`` is
+structurally over-determined, together with an algebraic MSO ``S ⊆ P(c)``
+(jets as variables). Every such ``S`` uses every equation of ``M`` (its
+projection onto ``M`` is differentially over-determined, and ``M`` is
+minimal) and, because ``c`` is least, the top derivative ``D^{c_e} e`` of every
+equation; so the highest derivative of each known signal in the ARR,
+``max_e (s_ey + c_e)``, depends on ``c`` only. Ties on ``Σ c_e`` are broken by
+the lowest highest known-signal order, then the lowest sum of known-signal
+orders, then ``c`` in model order.
+
+The search is exact: best-first over ``c`` by that key, starting from ``0``.
+A child of ``c`` is obtained in one of two ways, each of which keeps every
+*tight* feasible ``c' ≥ c`` (one whose MSO uses all top derivatives) above
+some child:
+
+* In an algebraic MSO every variable occurs in two equations at least. The
+  top jet ``x^(s_ex + c_e)`` of ``D^{c_e} e`` therefore occurs in some other
+  equation's top derivative, ``s_e'x + c'_e' ≥ s_ex + c'_e``. If ``c`` breaks
+  this for ``(e, x)``, the children raise ``c_e'`` to ``s_ex + c_e - s_e'x``,
+  one child for each other equation ``e'`` containing ``x``.
+* Otherwise the children are ``c + 1_e`` for every ``e``.
+
+Feasibility of ``P(c)`` is one maximum matching: ``P(c)`` is structurally
+over-determined iff some prolonged equation is left unmatched.
+
+References
+----------
+.. [1] M. Krysander, *Design and Analysis of Diagnosis Systems Using
+   Structural Methods*, PhD thesis, Linköping University, 2006, ch. 7
+   (differentiated equations as new equations, jets as new variables).
+.. [2] C. C. Pantelides, "The consistent initialization of differential-algebraic
+   systems", SIAM J. Sci. Stat. Comput. 9(2), 1988 (structural differentiation).
+"""
+from __future__ import annotations
+
+import heapq
+import time
+from typing import Iterable, Mapping, Sequence
+
+from ..errors import BudgetExceededError, StructuralError
+from .dm import over_determined
+from .graph import DifferentialStructure, Structure, max_matching
+from .mso import find_msos
+from .types import DifferentiationPlan
+
+
+def prolong(ds: DifferentialStructure, jets: Mapping[str, Iterable[int]]):
+    """The algebraic structure of ``{D^k e : k in jets[e]}``.
+
+    Returns ``(nodes, jet_list, adj)``: ``nodes[i] = (e, k)``, ``jet_list[j] =
+    (x, order)`` (sorted), ``adj[i]`` the jet indices of node ``i``.
+    """
+    nodes = [(e, k) for e in ds.equations if e in jets for k in sorted(set(jets[e]))]
+    rows = []
+    for e, k in nodes:
+        rows.append([(x, o) for x, (m, s) in ds.unknown_orders.get(e, {}).items() for o in range(m + k, s + k + 1)])
+    jet_list = sorted({j for r in rows for j in r}, key=lambda j: (ds.unknowns.index(j[0]), j[1]))
+    index = {j: i for i, j in enumerate(jet_list)}
+    adj = [sorted(index[j] for j in r) for r in rows]
+    return nodes, jet_list, adj
+
+
+def prolonged_structure(ds: DifferentialStructure, jets: Mapping[str, Iterable[int]]) -> Structure:
+    """:func:`prolong` as a :class:`Structure` (equations ``e``, ``e'``, … named like jets)."""
+    from ..jets import jet_name
+    nodes, jet_list, adj = prolong(ds, jets)
+    return Structure(tuple(jet_name(e, k) for e, k in nodes), tuple(jet_name(x, o) for x, o in jet_list),
+                     tuple(frozenset(r) for r in adj))
+
+
+def _signal_orders(ds: DifferentialStructure, jets: Mapping[str, Iterable[int]]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for e in ds.equations:
+        ks = list(jets.get(e, ()))
+        if not ks:
+            continue
+        for y, (_m, s) in ds.known_orders.get(e, {}).items():
+            out[y] = max(out.get(y, -1), s + max(ks))
+    return dict(sorted(out.items()))
+
+
+def differentiation_plan(ds: DifferentialStructure, equations: Sequence[str], *, max_order: int = 8,
+                         seconds: float = 30.0) -> DifferentiationPlan:
+    """Least differentiation plan of the MSO ``equations`` (see the module docstring).
+
+    Raises
+    ------
+    StructuralError
+        ``equations`` is not an MSO set of ``ds``.
+    BudgetExceededError
+        No plan with every ``c_e ≤ max_order`` exists, or the search took
+        longer than ``seconds``.
+    """
+    eqs = [e for e in ds.equations if e in set(equations)]
+    missing = sorted(set(equations) - set(eqs))
+    if missing:
+        raise StructuralError(f"no equation named {missing[0]!r}", where="differentiation plan",
+                              fix=f"use equations of the model: {', '.join(ds.equations)}")
+    sub = ds.restrict(eqs)
+    structure = sub.structure()
+    from .mso import is_mso
+    if not is_mso(structure, eqs):
+        raise StructuralError(f"equations {', '.join(eqs)} are not a minimal structurally over-determined "
+                              "(MSO) set", where="differentiation plan",
+                              fix="pass one of the MSO sets from `rpinn structure`")
+    n = len(eqs)
+    # per unknown: [(equation position, s_ex)]
+    occurs: dict[str, list[tuple[int, int]]] = {}
+    for i, e in enumerate(eqs):
+        for x, (_m, s) in sub.unknown_orders.get(e, {}).items():
+            occurs.setdefault(x, []).append((i, s))
+    occ = [(x, occurs[x]) for x in sub.unknowns]
+
+    def key(c: tuple[int, ...]):
+        sig = _signal_orders(sub, {e: (c[i],) for i, e in enumerate(eqs)})
+        vals = list(sig.values())
+        return (sum(c), max(vals, default=0), sum(vals), c)
+
+    def feasible(c: tuple[int, ...]) -> bool:
+        nodes, _jets, adj = prolong(sub, {e: range(c[i] + 1) for i, e in enumerate(eqs)})
+        return len(max_matching(adj)) < len(nodes)
+
+    def violation(c: tuple[int, ...]):
+        for x, lst in occ:
+            tops = [s + c[i] for i, s in lst]
+            best = max(tops)
+            if tops.count(best) == 1:
+                i_star = tops.index(best)
+                return best, [(i, s) for j, (i, s) in enumerate(lst) if j != i_star]
+        return None
+
+    start = time.perf_counter()
+    c0 = (0,) * n
+    heap = [(key(c0), c0)]
+    seen = {c0}
+    pruned = False
+    best: tuple[int, ...] | None = None
+    while heap:
+        if time.perf_counter() - start > seconds:
+            raise BudgetExceededError(f"the differentiation plan search exceeded {seconds:g} s",
+                                      where=f"MSO {{{', '.join(eqs)}}}",
+                                      fix="raise the time budget")
+        _k, c = heapq.heappop(heap)
+        if feasible(c):
+            best = c
+            break
+        v = violation(c)
+        if v is not None:
+            top, others = v
+            children = []
+            for i, s in others:
+                child = list(c)
+                child[i] = top - s
+                children.append(tuple(child))
+        else:
+            children = [c[:i] + (c[i] + 1,) + c[i + 1:] for i in range(n)]
+        for child in children:
+            if max(child) > max_order:
+                pruned = True
+                continue
+            if child not in seen:
+                seen.add(child)
+                heapq.heappush(heap, (key(child), child))
+    if best is None:
+        if pruned:
+            raise BudgetExceededError(
+                f"no differentiation plan with at most {max_order} derivatives of each equation",
+                where=f"MSO {{{', '.join(eqs)}}}", fix="raise the prolongation order budget (max_order)")
+        raise StructuralError("no differentiation plan exists", where=f"MSO {{{', '.join(eqs)}}}",
+                              fix="check the model structure")  # pragma: no cover - excluded by theory
+    return _extract(sub, eqs, best)
+
+
+def _extract(sub: DifferentialStructure, eqs: list[str], c: tuple[int, ...]) -> DifferentiationPlan:
+    """An algebraic MSO inside ``P(c)`` and the plan that describes it."""
+    nodes, jet_list, adj = prolong(sub, {e: range(c[i] + 1) for i, e in enumerate(eqs)})
+    over_e, over_v = over_determined(adj, range(len(nodes)))
+    chosen = sorted(over_e)
+    if len(over_e) - len(over_v) > 1:
+        alg = Structure(tuple(str(i) for i in range(len(nodes))), tuple(str(j) for j in range(len(jet_list))),
+                        tuple(frozenset(r) for r in adj))
+        msos = [sorted(int(q) for q in m) for m in find_msos(alg, [str(i) for i in chosen], seconds=30.0)]
+        chosen = min(msos, key=lambda m: (len(m), m))
+    jets: dict[str, list[int]] = {}
+    for q in chosen:
+        e, k = nodes[q]
+        jets.setdefault(e, []).append(k)
+    if set(jets) != set(eqs):  # pragma: no cover - a theorem (module docstring); kept as a guard
+        raise StructuralError("internal error: the algebraic MSO does not use every equation",
+                              where=f"MSO {{{', '.join(eqs)}}}", fix="report this model")
+    unknown_orders: dict[str, int] = {}
+    for q in chosen:
+        for j in adj[q]:
+            x, o = jet_list[j]
+            unknown_orders[x] = max(unknown_orders.get(x, -1), o)
+    equation_orders = {e: c[i] for i, e in enumerate(eqs)}
+    low = min(equation_orders.values())
+    residual = next(e for e in eqs if equation_orders[e] == low)
+    return DifferentiationPlan(
+        equation_orders=equation_orders,
+        signal_orders=_signal_orders(sub, jets),
+        unknown_orders={x: unknown_orders[x] for x in sub.unknowns if x in unknown_orders},
+        jets={e: tuple(sorted(jets[e])) for e in eqs},
+        residual=residual,
+    )
+
+
+def is_plan(ds: DifferentialStructure, equations: Sequence[str], plan: DifferentiationPlan) -> bool:
+    """Verify a plan: its jets form an algebraic MSO that uses every equation.
+
+    Also checks that ``equation_orders`` are the top derivatives in ``jets``
+    and that ``signal_orders`` / ``unknown_orders`` are the highest jets in it.
+    (Minimality of ``Σ c_e`` is not checked here.)
+    """
+    eqs = [e for e in ds.equations if e in set(equations)]
+    if set(plan.jets) != set(eqs) or any(not plan.jets[e] for e in eqs):
+        return False
+    if any(plan.equation_orders.get(e) != max(plan.jets[e]) for e in eqs):
+        return False
+    s = prolonged_structure(ds, plan.jets)
+    from .mso import is_mso
+    if not is_mso(s, s.equations):
+        return False
+    if _signal_orders(ds, plan.jets) != dict(plan.signal_orders):
+        return False
+    nodes, jet_list, adj = prolong(ds, plan.jets)
+    uo: dict[str, int] = {}
+    for x, o in jet_list:
+        uo[x] = max(uo.get(x, -1), o)
+    return uo == dict(plan.unknown_orders)

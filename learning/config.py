@@ -1,0 +1,122 @@
+"""Fit configuration: our defaults, and the seed paper's recipe as printed (``paper()``)."""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+
+from rpinn.elimination.errors import TrainingError
+
+from .network import DEFAULT_HIDDEN, PAPER_HIDDEN
+
+
+@dataclass
+class FitConfig:
+    """Options of :func:`rpinn.learning.fit.fit` (see ``docs/learning.md``).
+
+    Attributes
+    ----------
+    method : ``"rpinn"`` or ``"state-pinn"``
+    arrs : list of ARR names, or None for the default selection (:mod:`~rpinn.learning.select`)
+    hidden : hidden layer widths of each network
+    segments : one network per segment between input jumps (default) or one network overall
+    time_only : network input is time only (default); False gives the paper's ``z = [u; t]``
+    engine : ``"taylor"`` (default) or ``"autograd"``
+    dtype : ``"float64"`` (default) or ``"float32"``
+    warmup_epochs, warmup_lbfgs : data-only fit of the surrogate before the physics enters
+    epochs : Adam epochs with the full loss
+    batch_size, batches_per_epoch : mini-batches (None: one pass over the data per epoch)
+    lr : Adam learning rate
+    lbfgs_iters : full-batch L-BFGS iterations after Adam (0 = none)
+    w_y, w_r : loss weights (eq. 13)
+    residual : ``"sum_of_squares"`` (default) or ``"square_of_sum"`` (the paper's ``||ARR1 + ARR2||^2``)
+    arr_scale : ``"data"`` (each ARR divided by the RMS size of its terms on the warm-up fit) or ``"none"``
+    varpro : solve the parameters by linear least squares for the current network (when every
+        selected ARR is affine in them) instead of by gradient steps
+    jump_margin : seconds after each input jump without residual collocation
+    tol, patience : early stop when the relative change of the epoch loss stays below ``tol``
+        for ``patience`` epochs
+    max_seconds : training time budget (stops training, not an error)
+    seed, device, threads : determinism and hardware (``threads``: torch intra-op threads)
+    """
+
+    method: str = "rpinn"
+    arrs: list | None = None
+    hidden: tuple = DEFAULT_HIDDEN
+    segments: bool = True
+    time_only: bool = True
+    engine: str = "taylor"
+    dtype: str = "float64"
+    warmup_epochs: int = 150
+    warmup_lbfgs: int = 300
+    epochs: int = 100
+    batch_size: int = 1024
+    batches_per_epoch: int | None = None
+    lr: float = 3e-3
+    lbfgs_iters: int = 1500
+    w_y: float = 0.5
+    w_r: float = 0.5
+    residual: str = "sum_of_squares"
+    arr_scale: str = "data"
+    varpro: bool = True
+    jump_margin: float = 0.0
+    tol: float = 1e-9
+    patience: int = 10
+    max_seconds: float = 600.0
+    seed: int = 0
+    device: str = "cpu"
+    threads: int | None = 1
+    paper: bool = False
+    extra: dict = field(default_factory=dict)
+
+    def validate(self) -> "FitConfig":
+        def bad(opt, what, fix):
+            raise TrainingError(what, where=f"option {opt}", fix=fix)
+        if self.method not in ("rpinn", "state-pinn"):
+            bad("method", f"unknown method {self.method!r}", "use rpinn or state-pinn")
+        if self.engine not in ("taylor", "autograd"):
+            bad("engine", f"unknown derivative engine {self.engine!r}", "use taylor or autograd")
+        if self.dtype not in ("float32", "float64"):
+            bad("dtype", f"unknown dtype {self.dtype!r}", "use float32 or float64")
+        if self.residual not in ("sum_of_squares", "square_of_sum"):
+            bad("residual", f"unknown residual form {self.residual!r}", "use sum_of_squares or square_of_sum")
+        if self.arr_scale not in ("data", "none"):
+            bad("arr_scale", f"unknown ARR scaling {self.arr_scale!r}", "use data or none")
+        for name in ("warmup_epochs", "warmup_lbfgs", "epochs", "lbfgs_iters"):
+            if getattr(self, name) < 0:
+                bad(name, f"{name} = {getattr(self, name)} is negative", "use 0 or more")
+        if self.batch_size < 1 or (self.batches_per_epoch is not None and self.batches_per_epoch < 1):
+            bad("batch_size", "batch size and batches per epoch must be positive", "use 1 or more")
+        if not self.hidden or any(int(h) < 1 for h in self.hidden):
+            bad("hidden", f"bad hidden layer widths {self.hidden!r}", "give positive widths, e.g. 32,32,32")
+        if self.lr <= 0 or self.w_y < 0 or self.w_r < 0 or self.w_y + self.w_r == 0:
+            bad("lr/w_y/w_r", "learning rate must be positive and weights non-negative (not both zero)",
+                "e.g. --lr 3e-3, w_y = w_r = 0.5")
+        if self.jump_margin < 0 or self.max_seconds <= 0:
+            bad("jump_margin/max_seconds", "negative margin or non-positive time budget", "check the values")
+        if self.device not in ("cpu", "cuda") and not str(self.device).startswith("cuda:"):
+            bad("device", f"unknown device {self.device!r}", "use cpu or cuda")
+        if self.threads is not None and self.threads < 1:
+            bad("threads", f"threads = {self.threads}", "use 1 or more")
+        return self
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["hidden"] = list(self.hidden)
+        return d
+
+
+def paper(**overrides) -> FitConfig:
+    """The seed paper's recipe as printed (Sec. IV).
+
+    One network ``z = [u; t] -> y`` with 8 tanh hidden layers
+    ``[188, 144, 64, 32, 16, 8, 4, 2]``, ``w_y = w_r = 0.5`` from the start,
+    ``L_r = mean ||ARR1 + ARR2||^2`` (no per-ARR scaling), gradient steps on the
+    parameters, 1000 epochs of 500 mini-batches of 200, stop when the loss
+    changes by less than 1e-6. Not printed, so ours: Adam with lr 1e-3, signals
+    and time standardised, float32.
+    """
+    base = dict(hidden=PAPER_HIDDEN, segments=False, time_only=False, warmup_epochs=0, warmup_lbfgs=0,
+                epochs=1000, batch_size=200, batches_per_epoch=500, lr=1e-3, lbfgs_iters=0, w_y=0.5, w_r=0.5,
+                residual="square_of_sum", arr_scale="none", varpro=False, tol=1e-6, patience=1,
+                dtype="float32", paper=True)
+    base.update(overrides)
+    return replace(FitConfig(), **base)

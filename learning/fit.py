@@ -1,0 +1,217 @@
+"""``fit(bundle, data, config) -> FitResult``: the one entry point of the learning backend.
+
+R-PINN (seed paper Sec. III-B): a network approximates the measured signals,
+its time derivatives come from a derivative engine (Taylor mode by default),
+the selected ARRs of the bundle are evaluated on them, and the loss
+``w_y * MSE_y + w_r * MSE_r`` is minimised over the network weights and the
+unknown parameters. Our default recipe (``docs/learning.md``):
+
+1. one network per segment between input jumps, time-only input, standardised
+   signals (the measured inputs are smoothed by the same networks);
+2. data-only warm-up (Adam, then L-BFGS): a smooth surrogate of the data;
+3. ARR scales from the warm-up fit; parameters by linear least squares for
+   the warm-up surrogate (variable projection, when the ARRs are affine in them);
+4. joint training, Adam then full-batch L-BFGS, with the parameters re-solved
+   at every step (or optimised as guess-scaled variables when not affine).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import torch
+
+from rpinn.elimination.ast import ArrBundle
+from rpinn.elimination.errors import TrainingError
+
+from .config import FitConfig
+from .context import generator, torch_context
+from .derivatives import get_engine
+from .layout import Layout
+from .loss import ArrLoss
+from .network import SignalSurrogate
+from .optim import Trainer
+from .result import FitResult
+from .select import select_arrs
+from .series import from_data
+
+
+def fit(bundle: ArrBundle, data, config: FitConfig | None = None, *, progress=None) -> FitResult:
+    """Learn the unknown parameters of ``bundle`` from ``data``.
+
+    Parameters
+    ----------
+    bundle : ArrBundle
+        ARRs (and, for the state PINN, the ``model`` section).
+    data : DataSet-like
+        ``t``, ``inputs``, ``outputs`` (name -> array), optional ``jump_times``.
+    config : FitConfig, optional
+        Defaults to :class:`FitConfig()`; :func:`rpinn.learning.config.paper` gives the paper's recipe.
+    progress : callable, optional
+        ``progress(stage, epoch, loss, parts, estimates)`` after every epoch.
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    TrainingError, DataError, FormatError
+    """
+    config = (config or FitConfig()).validate()
+    if config.method == "state-pinn":
+        from .state_pinn import fit_state_pinn
+        return fit_state_pinn(bundle, data, config, progress=progress)
+    with torch_context(config) as (device, dtype):
+        return _fit_rpinn(bundle, data, config, device, dtype, progress)
+
+
+def _fit_rpinn(bundle, data, config, device, dtype, progress):
+    t_start = time.perf_counter()
+    torch.manual_seed(config.seed)
+    gen = generator(config.seed)
+    arrs, warnings = select_arrs(bundle, config.arrs)
+    roles = {s["name"]: s["role"] for s in bundle.signals}
+    loss_r = ArrLoss(arrs, bundle.constants, bundle.parameters, residual=config.residual)
+    used = list(loss_r.orders)
+    if config.time_only:
+        fitted, covs = used, []
+    else:   # the paper's z = [u; t]: inputs are network inputs, piecewise constant between jumps
+        fitted = [n for n in used if roles.get(n) == "output"]
+        covs = [n for n in bundle.signal_names("input")]
+    if not fitted:
+        raise TrainingError("the selected ARRs use no measured output", where="ARR selection",
+                            fix="choose ARRs that involve outputs (--arrs)")
+    series = from_data(data, list(dict.fromkeys(fitted + covs)), roles=roles, segment=config.segments)
+    lay = Layout(series, dtype=dtype, device=device, jump_margin=config.jump_margin)
+    raw = lay.stacked(fitted)
+    mean = (raw * lay.w_data.unsqueeze(-1)).sum((0, 1))
+    std = torch.sqrt(((raw - mean) ** 2 * lay.w_data.unsqueeze(-1)).sum((0, 1))).clamp_min(1e-12)
+    y_norm = (raw - mean) / std
+    cov_all = None
+    if covs:
+        craw = lay.stacked(covs)
+        cmean = (craw * lay.w_data.unsqueeze(-1)).sum((0, 1))
+        cstd = torch.sqrt(((craw - cmean) ** 2 * lay.w_data.unsqueeze(-1)).sum((0, 1))).clamp_min(1e-12)
+        cov_all = (craw - cmean) / cstd
+    net = SignalSurrogate(fitted, mean, std, lay.centres, lay.halves, config.hidden, n_cov=len(covs),
+                          dtype=dtype, generator=gen).to(device)
+    net.init_output_bias((lay.segment_means(fitted) - mean) / std)
+    engine = get_engine(config.engine)
+    K = loss_r.max_order
+
+    names = [p["name"] for p in bundle.parameters]
+    gscale = {n: abs(loss_r.guess[n]) or 1.0 for n in names}
+    use_varpro = config.varpro and loss_r.affine
+    # guess-scaled parameter variables p (value = p * |guess|), used when not projecting
+    pvars = torch.nn.Parameter(torch.tensor([loss_r.guess[n] / gscale[n] for n in names], dtype=dtype,
+                                            device=device), requires_grad=not use_varpro)
+    state = {"values": dict(loss_r.guess)}
+
+    def current_params():
+        if use_varpro:
+            return {n: torch.as_tensor(state["values"][n], dtype=dtype, device=device) for n in names}
+        return {n: pvars[i] * gscale[n] for i, n in enumerate(names)}
+
+    def report():
+        if use_varpro:
+            return {n: float(state["values"][n]) for n in names}
+        return {n: float(pvars[i].detach()) * gscale[n] for i, n in enumerate(names)}
+
+    def project():
+        if use_varpro:
+            return
+        with torch.no_grad():
+            for i, n in enumerate(names):
+                lo, hi = loss_r.bounds[n]
+                pvars[i].clamp_(lo / gscale[n], hi / gscale[n])
+
+    def jets_at(idx):
+        t = lay.take(lay.t, idx)
+        cov = lay.take(cov_all, idx) if covs else None
+        d = net.jets(t, cov, K, engine)                                 # (K+1, S, B, n_fit)
+        jets = {n: d[..., j] for j, n in enumerate(fitted)}
+        for j, n in enumerate(covs):
+            u = lay.take(lay.values[n], idx)
+            jets[n] = torch.cat([u.unsqueeze(0), torch.zeros((K,) + u.shape, dtype=dtype, device=device)])
+        return jets, d[0]
+
+    def data_loss(pred0, idx, wd):
+        target = lay.take(y_norm, idx)
+        err = (pred0 - net.mean) / net.std - target
+        return (wd.unsqueeze(-1) * err * err).sum() / len(fitted)
+
+    def batch_data_only(g):
+        idx, wd, _ = lay.sample(config.batch_size, g)
+        t = lay.take(lay.t, idx)
+        cov = lay.take(cov_all, idx) if covs else None
+        err = net(t, cov) - lay.take(y_norm, idx)
+        ly = (wd.unsqueeze(-1) * err * err).sum() / len(fitted)
+        return ly, {"loss_y": float(ly.detach())}
+
+    def full_data_only():
+        idx, wd, _ = lay.full()
+        err = net(lay.t, cov_all) - y_norm
+        ly = (wd.unsqueeze(-1) * err * err).sum() / len(fitted)
+        return ly, {"loss_y": float(ly.detach())}
+
+    def joint(idx, wd, wc):
+        jets, pred0 = jets_at(idx)
+        ly = data_loss(pred0, idx, wd)
+        if use_varpro:
+            state["values"] = loss_r.solve(jets, wc)
+        lr_ = loss_r.loss(jets, current_params(), wc)
+        loss = config.w_y * ly + config.w_r * lr_
+        return loss, {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
+
+    history: dict = {}
+    deadline = t_start + config.max_seconds
+    trainer = Trainer(list(net.parameters()) + [pvars], report, history, progress=progress, deadline=deadline,
+                      project=project)
+    batches = config.batches_per_epoch or max(1, math.ceil(series.n / config.batch_size))
+    try:
+        # 1. data-only warm-up
+        trainer.adam("warm-up", batch_data_only, config.warmup_epochs, batches, config.lr, gen, config.tol,
+                     config.patience, params=list(net.parameters()))
+        trainer.lbfgs("warm-up L-BFGS", full_data_only, config.warmup_lbfgs, config.tol, config.patience,
+                      params=list(net.parameters()))
+        # 2. ARR scales and initial parameters from the warm-up surrogate
+        full = lay.full()
+        if config.arr_scale == "data":
+            jets, _ = jets_at(full[0])
+            mask = lay.colloc
+            loss_r.set_scales({n: v[:, mask] for n, v in jets.items()},
+                              {n: torch.as_tensor(loss_r.guess[n], dtype=dtype, device=device) for n in names})
+        if use_varpro:
+            jets, _ = jets_at(full[0])
+            state["values"] = loss_r.solve(jets, full[2])
+        # 3. joint training
+        trainer.adam("joint", lambda g: joint(*lay.sample(config.batch_size, g)), config.epochs, batches,
+                     config.lr, gen, config.tol, config.patience)
+        trainer.lbfgs("joint L-BFGS", lambda: joint(*full), config.lbfgs_iters, config.tol, config.patience)
+        if use_varpro:
+            jets, _ = jets_at(full[0])
+            state["values"] = loss_r.solve(jets, full[2])
+    except TrainingError as exc:
+        exc.result = _result(bundle, config, report(), t_start, trainer, history, warnings, lay, net, fitted,
+                             covs, cov_all, arrs, loss_r)
+        raise
+    return _result(bundle, config, report(), t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
+                   arrs, loss_r)
+
+
+def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
+            arrs, loss_r):
+    with torch.no_grad():
+        pred = net(lay.t, cov_all) * net.std + net.mean
+    fitted_np = lay.to_numpy(pred)
+    cfg = config.to_dict()
+    cfg.update({"arrs": [a.name for a in arrs], "arr_scales": dict(zip([a.name for a in arrs], loss_r.scales)),
+                "variable_projection": bool(config.varpro and loss_r.affine), "segments_used": lay.S,
+                "jump_times": list(lay.series.jumps), "warnings": list(warnings), "system": bundle.system,
+                "stopped": trainer.stopped})
+    return FitResult(method="rpinn", estimates=estimates,
+                     true={p["name"]: p.get("true") for p in bundle.parameters},
+                     seconds=time.perf_counter() - t_start, epochs=trainer.epoch, history=history, config=cfg,
+                     warnings=warnings, fitted={n: fitted_np[:, j] for j, n in enumerate(fitted)},
+                     measured={n: lay.series.signals[n] for n in fitted}, t=lay.series.t, stopped=trainer.stopped)

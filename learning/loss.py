@@ -1,0 +1,118 @@
+"""The R-PINN loss ``w_y * MSE_y + w_r * MSE_r`` (seed paper, eqs. 13-15), and variable projection.
+
+``MSE_y`` compares the surrogate with the measured signals in standardised
+units. ``MSE_r`` is, by default, the *sum of squares* of the ARRs, each divided
+by a data-derived scale (the RMS size of its terms on the warm-up fit), so no
+relation dominates by its units and no relation can cancel another: the paper's
+*square of the sum* ``||ARR1 + ARR2||^2`` is zero whenever ``ARR1 = -ARR2``, so
+it constrains one combination only (offered as ``residual="square_of_sum"``).
+
+Variable projection: when every selected ARR is affine in the parameters,
+``r_k = c_k + sum_j A_kj p_j``, the parameters minimising ``MSE_r`` for the
+current network solve a small weighted linear least-squares problem. We solve
+it (columns scaled by the guesses, float64) at every step and use the solution
+as a constant in the loss: by the envelope theorem (Golub & Pereyra, *SIAM J.
+Numer. Anal.* 10, 1973; Kaufman's simplification) the gradient with respect to
+the network is then the gradient of the reduced problem. Solutions outside the
+bounds are clipped onto them.
+"""
+from __future__ import annotations
+
+import math
+
+import torch
+
+from rpinn.elimination.ast import Arr, signal_orders
+
+from .compiler import compile_affine, compile_expr, parameter_degree, term_scale_fn
+
+
+class ArrLoss:
+    """Compiled residuals of the selected ARRs, their scales, and the parameter solve.
+
+    Parameters
+    ----------
+    arrs : selected :class:`~rpinn.elimination.ast.Arr`
+    constants : bundle constants
+    parameters : bundle parameter entries ``{name, guess, bounds, ...}``
+    residual : ``"sum_of_squares"`` or ``"square_of_sum"``
+    """
+
+    def __init__(self, arrs: list[Arr], constants: dict, parameters: list[dict], *, residual: str):
+        self.arrs = arrs
+        self.residual = residual
+        self.fns = [compile_expr(a.expr, constants, where=f"arrs.{a.name}") for a in arrs]
+        self.scale_fns = [term_scale_fn(a.expr, constants, where=f"arrs.{a.name}") for a in arrs]
+        self.affine = all(parameter_degree(a.expr) <= 1 for a in arrs)
+        self.affine_fns = [compile_affine(a.expr, constants, where=f"arrs.{a.name}") for a in arrs] \
+            if self.affine else None
+        self.names = [p["name"] for p in parameters]
+        self.guess = {p["name"]: float(p["guess"]) if p.get("guess") is not None else 1.0 for p in parameters}
+        self.bounds = {}
+        for p in parameters:
+            lo, hi = (list(p.get("bounds") or [None, None]) + [None, None])[:2]
+            self.bounds[p["name"]] = (-math.inf if lo is None else float(lo), math.inf if hi is None else float(hi))
+        self.used = sorted(set().union(*(a.parameters or [] for a in arrs)) & set(self.names))
+        self.scales = [1.0] * len(arrs)
+        orders: dict[str, int] = {}
+        for a in arrs:
+            for k, v in signal_orders(a.expr).items():
+                orders[k] = max(orders.get(k, 0), v)
+        self.orders = orders
+
+    @property
+    def max_order(self) -> int:
+        return max(self.orders.values(), default=0)
+
+    def set_scales(self, jets, params) -> None:
+        """Data-derived scale of every ARR (floored to avoid division by zero)."""
+        with torch.no_grad():
+            s = [float(f(jets, params)) for f in self.scale_fns]
+        self.scales = [v if math.isfinite(v) and v > 0 else 1.0 for v in s]
+
+    def residuals(self, jets, params) -> list[torch.Tensor]:
+        """Scaled residual of every ARR, same shape as the jets' batch."""
+        return [f(jets, params) / s for f, s in zip(self.fns, self.scales)]
+
+    def loss(self, jets, params, weights: torch.Tensor) -> torch.Tensor:
+        """Weighted ``MSE_r`` (weights sum to 1 over the collocation points)."""
+        rs = self.residuals(jets, params)
+        if self.residual == "square_of_sum":
+            total = rs[0]
+            for r in rs[1:]:
+                total = total + r
+            return (weights * total * total).sum()
+        return sum((weights * r * r).sum() for r in rs)
+
+    def solve(self, jets, weights: torch.Tensor) -> dict[str, float]:
+        """Variable projection: least-squares parameters for the current jets (needs ``affine``)."""
+        if not self.used:
+            return {n: self.guess[n] for n in self.names}
+        with torch.no_grad():
+            sw = torch.sqrt(weights).reshape(-1).double()
+            cols = {n: [] for n in self.used}
+            rhs = []
+            forms = [f(jets) for f in self.affine_fns]
+            parts = []
+            for form, scale in zip(forms, self.scales):
+                c = torch.as_tensor(form.get(None, 0.0), dtype=torch.float64).expand_as(weights).reshape(-1)
+                a = {n: torch.as_tensor(form.get(n, 0.0), dtype=torch.float64).expand_as(weights).reshape(-1)
+                     * abs(self.guess[n] or 1.0) for n in self.used}
+                parts.append((c.double() / scale, {n: v.double() / scale for n, v in a.items()}))
+            if self.residual == "square_of_sum":
+                c = sum(p[0] for p in parts)
+                a = {n: sum(p[1][n] for p in parts) for n in self.used}
+                parts = [(c, a)]
+            for c, a in parts:
+                rhs.append(-c * sw)
+                for n in self.used:
+                    cols[n].append(a[n] * sw)
+            A = torch.stack([torch.cat(cols[n]) for n in self.used], dim=1)
+            b = torch.cat(rhs)
+            norms = A.norm(dim=0).clamp_min(1e-300)
+            mu = torch.linalg.lstsq((A / norms).cpu(), b.cpu().unsqueeze(1)).solution[:, 0] / norms.cpu()
+        out = {n: self.guess[n] for n in self.names}
+        for n, m in zip(self.used, mu.tolist()):
+            lo, hi = self.bounds[n]
+            out[n] = min(max(m * abs(self.guess[n] or 1.0), lo), hi)
+        return out

@@ -1,0 +1,78 @@
+"""The outcome of a fit and its JSON form."""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+
+def rel_error(estimate: float, true: float | None) -> float | None:
+    if true is None or not math.isfinite(estimate):
+        return None
+    return abs(estimate - true) / abs(true) if true != 0 else abs(estimate)
+
+
+@dataclass
+class FitResult:
+    """Estimates, truth (when known), timing, per-epoch history and the configuration.
+
+    ``predict(t)`` (when available) evaluates the fitted signals (R-PINN:
+    measured signals; state PINN: outputs via the model's output equations) at
+    the data's times, as ``{name: ndarray}``.
+    """
+
+    method: str
+    estimates: dict[str, float]
+    true: dict[str, float | None]
+    seconds: float
+    epochs: int
+    history: dict[str, list]
+    config: dict[str, Any]
+    warnings: list[str] = field(default_factory=list)
+    fitted: dict[str, np.ndarray] = field(default_factory=dict)
+    measured: dict[str, np.ndarray] = field(default_factory=dict)
+    t: np.ndarray | None = None
+    stopped: str | None = None
+
+    def rel_errors(self) -> dict[str, float | None]:
+        return {k: rel_error(v, self.true.get(k)) for k, v in self.estimates.items()}
+
+    def to_dict(self) -> dict[str, Any]:
+        errs = self.rel_errors()
+        return {
+            "parameters": {k: {"estimate": v, "true": self.true.get(k), "rel_error": errs[k]}
+                           for k, v in self.estimates.items()},
+            "seconds": self.seconds,
+            "epochs": self.epochs,
+            "history": self.history,
+            "config": self.config,
+        }
+
+    def to_json(self) -> str:
+        def clean(x):
+            if isinstance(x, float) and not math.isfinite(x):
+                return None
+            if isinstance(x, dict):
+                return {k: clean(v) for k, v in x.items()}
+            if isinstance(x, (list, tuple)):
+                return [clean(v) for v in x]
+            if isinstance(x, np.generic):
+                return x.item()
+            return x
+        return json.dumps(clean(self.to_dict()), indent=2, sort_keys=False) + "\n"
+
+    def table(self) -> str:
+        """The final table: parameter, estimate, true value, relative error."""
+        rows = [("parameter", "estimate", "true", "rel. error")]
+        for k, v in self.estimates.items():
+            tr, er = self.true.get(k), self.rel_errors()[k]
+            rows.append((k, f"{v:.6g}", "-" if tr is None else f"{tr:.6g}", "-" if er is None else f"{100 * er:.3f} %"))
+        w = [max(len(r[i]) for r in rows) for i in range(4)]
+        lines = ["  ".join(c.ljust(w[i]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(r)) for r in rows]
+        lines.insert(1, "  ".join("-" * x for x in w))
+        lines.append(f"{self.method}: {self.epochs} epochs in {self.seconds:.1f} s"
+                     + (f" (stopped: {self.stopped})" if self.stopped else ""))
+        return "\n".join(lines)

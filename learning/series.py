@@ -1,0 +1,120 @@
+"""Measured data as the learning backend sees it: validated, segmented, padded.
+
+Accepts any object with ``t``, ``inputs`` and ``outputs`` (mappings of name to
+array) and optionally ``jump_times`` (mapping input -> list of times) and
+``path`` — a :class:`rpinn.elimination.data.DataSet` or a simulation result.
+
+Segments: the seed paper's input is a step signal. Its derivative does not
+exist at a jump and the outputs' higher derivatives jump there too, so no
+smooth function of time fits them across a jump. We cut time at every input
+jump and fit one network per segment (:mod:`rpinn.learning.network`); ARR
+residuals are then collocated only where every derivative exists. Jump times
+come from the data set; if it has none they are detected with
+:func:`rpinn.elimination.data.detect_jumps` (a change larger than 8 robust
+standard deviations of the sample-to-sample changes).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterable
+
+import numpy as np
+
+from rpinn.elimination.data import detect_jumps
+from rpinn.elimination.errors import DataError
+
+MIN_SEGMENT_POINTS = 16
+
+
+@dataclass
+class Series:
+    """Validated time series of named signals with segment boundaries."""
+
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    roles: dict[str, str]
+    jumps: list[float] = field(default_factory=list)
+    path: str | None = None
+
+    @property
+    def n(self) -> int:
+        return len(self.t)
+
+    def segment_ids(self) -> np.ndarray:
+        """Segment index of every sample (a jump at ``tj`` starts a new segment at ``t >= tj``)."""
+        return np.searchsorted(np.asarray(self.jumps, float), self.t, side="right")
+
+    def segments(self) -> list[np.ndarray]:
+        ids = self.segment_ids()
+        return [np.flatnonzero(ids == s) for s in range(len(self.jumps) + 1)]
+
+
+def _column(arr: Any, name: str, n: int, path: str | None) -> np.ndarray:
+    try:
+        a = np.asarray(arr, dtype=float)
+    except (TypeError, ValueError):
+        raise DataError(f"column {name!r} is not numeric", file=path, where=f"column {name}",
+                        fix="provide one number per sample") from None
+    if a.ndim != 1 or len(a) != n:
+        raise DataError(f"column {name!r} has shape {a.shape}, expected ({n},) like t", file=path,
+                        where=f"column {name}", fix="give every signal one value per time sample")
+    bad = np.flatnonzero(~np.isfinite(a))
+    if len(bad):
+        raise DataError(f"column {name!r} has {len(bad)} non-finite values (first at row {bad[0]})", file=path,
+                        where=f"column {name}", fix="remove or interpolate NaN/inf samples")
+    return a
+
+
+def from_data(data: Any, names: Iterable[str], *, roles: dict[str, str], segment: bool = True,
+              min_points: int = 10) -> Series:
+    """Validate ``data`` and keep the signals ``names``.
+
+    Raises
+    ------
+    DataError
+        Missing column, wrong length, non-finite values, time not increasing,
+        too few samples, or a segment between jumps too short to fit.
+    """
+    path = getattr(data, "path", None)
+    path = str(path) if path is not None else None
+    if not all(hasattr(data, a) for a in ("t", "inputs", "outputs")):
+        raise DataError(f"{type(data).__name__} is not a data set (needs t, inputs, outputs)", file=path,
+                        fix="load it with rpinn.elimination.data.load_data or simulate the model")
+    t = np.asarray(data.t, dtype=float)
+    if t.ndim != 1:
+        raise DataError("time column is not one-dimensional", file=path, where="column t", fix="one time per row")
+    if len(t) < min_points:
+        raise DataError(f"only {len(t)} samples; at least {min_points} are needed", file=path,
+                        fix="provide a longer record")
+    t = _column(t, "t", len(t), path)
+    if np.any(np.diff(t) <= 0):
+        row = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
+        raise DataError(f"time is not strictly increasing (row {row})", file=path, where="column t",
+                        fix="sort the rows by time and drop duplicates")
+    pool = {**{k: ("input", v) for k, v in dict(data.inputs).items()},
+            **{k: ("output", v) for k, v in dict(data.outputs).items()}}
+    signals = {}
+    for name in names:
+        if name not in pool:
+            raise DataError(f"signal {name!r} is missing from the data", file=path, where=f"column {name}",
+                            fix=f"add a column {name!r} (the data has: {', '.join(sorted(pool)) or 'none'})")
+        signals[name] = _column(pool[name][1], name, len(t), path)
+    jumps: list[float] = []
+    if segment:
+        given = getattr(data, "jump_times", None)
+        inputs = [n for n in signals if roles.get(n) == "input"]
+        for name in inputs:
+            if given is not None and name in given:
+                jumps.extend(float(x) for x in given[name])
+            else:
+                jumps.extend(detect_jumps(t, signals[name]))
+        jumps = sorted({round(j, 12) for j in jumps if t[0] < j <= t[-1]})
+    series = Series(t=t, signals=signals, roles={n: roles[n] for n in signals}, jumps=jumps, path=path)
+    for s, idx in enumerate(series.segments()):
+        if len(idx) < MIN_SEGMENT_POINTS:
+            lo = series.jumps[s - 1] if s else t[0]
+            raise DataError(f"segment {s} (from t={lo:g}) between input jumps has only {len(idx)} samples",
+                            file=path, where="input jumps",
+                            fix=f"sample faster or keep input steps at least {MIN_SEGMENT_POINTS} samples apart "
+                                "(or disable segmentation)")
+    return series

@@ -1,0 +1,70 @@
+"""The Taylor-mode and nested-autograd engines agree (float64, 1e-10), and match closed forms."""
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from rpinn.elimination.errors import TrainingError
+from rpinn.learning.derivatives import AutogradEngine, TaylorEngine, get_engine
+from rpinn.learning.derivatives.taylor import tanh_series
+from rpinn.learning.network import BatchedMLP, SignalSurrogate
+
+
+@pytest.mark.parametrize("order", [0, 1, 2, 3, 4])
+@pytest.mark.parametrize("n_in,time_col,n_nets", [(1, 0, 1), (2, 1, 3), (3, 0, 2)])
+def test_engines_agree(order, n_in, time_col, n_nets):
+    g = torch.Generator().manual_seed(order * 10 + n_in)
+    net = BatchedMLP(n_in, (12, 9, 7), 3, n_nets, generator=g)
+    with torch.no_grad():
+        for b in net.biases:
+            b.uniform_(-0.5, 0.5, generator=g)
+    x = torch.rand(n_nets, 25, n_in, dtype=torch.float64, generator=g) * 2 - 1
+    a = TaylorEngine().derivatives(net, x, time_col, order)
+    b = AutogradEngine().derivatives(net, x, time_col, order)
+    assert a.shape == b.shape == (order + 1, n_nets, 25, 3)
+    assert torch.allclose(a, b, rtol=0, atol=1e-10 * max(1.0, float(b.detach().abs().max())))
+
+
+def test_taylor_gradients_match_autograd_gradients():
+    g = torch.Generator().manual_seed(3)
+    net = BatchedMLP(1, (8, 8), 2, 1, generator=g)
+    x = torch.rand(1, 30, 1, dtype=torch.float64, generator=g)
+    grads = []
+    for eng in (TaylorEngine(), AutogradEngine()):
+        net.zero_grad()
+        (eng.derivatives(net, x, 0, 3) ** 2).sum().backward()
+        grads.append(torch.cat([p.grad.reshape(-1) for p in net.parameters()]))
+    assert torch.allclose(grads[0], grads[1], atol=1e-10)
+
+
+def test_tanh_series_closed_form():
+    # tanh(t) at t0: derivatives 1-y^2, -2y(1-y^2), (1-y^2)(6y^2-2)
+    t0 = torch.tensor([0.3, -1.1], dtype=torch.float64)
+    y = torch.tanh(t0)
+    s = tanh_series([t0, torch.ones_like(t0), torch.zeros_like(t0), torch.zeros_like(t0)])
+    d = [s[k] * math.factorial(k) for k in range(4)]
+    assert torch.allclose(d[1], 1 - y ** 2)
+    assert torch.allclose(d[2], -2 * y * (1 - y ** 2))
+    assert torch.allclose(d[3], (1 - y ** 2) * (6 * y ** 2 - 2))
+
+
+def test_surrogate_converts_to_physical_time():
+    # a 1-hidden-layer network is a known function of tau = (t - c)/h; check d/dt = (1/h) d/dtau
+    g = torch.Generator().manual_seed(0)
+    sur = SignalSurrogate(["y"], [1.5], [2.0], [3.0], [0.5], (5,), generator=g)
+    t = torch.linspace(2.5, 3.5, 11, dtype=torch.float64).reshape(1, -1)
+    jets = sur.jets(t, None, 2, TaylorEngine())
+    tt = t.clone().requires_grad_(True)
+    y = sur(tt, None)[..., 0] * 2.0 + 1.5
+    d1 = torch.autograd.grad(y.sum(), tt, create_graph=True)[0]
+    d2 = torch.autograd.grad(d1.sum(), tt)[0]
+    assert torch.allclose(jets[0, ..., 0], y.detach())
+    assert torch.allclose(jets[1, ..., 0], d1.detach())
+    assert torch.allclose(jets[2, ..., 0], d2)
+
+
+def test_unknown_engine():
+    with pytest.raises(TrainingError, match="unknown derivative engine 'magic'"):
+        get_engine("magic")

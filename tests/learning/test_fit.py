@@ -1,0 +1,117 @@
+"""End-to-end R-PINN fits on the first-order lag y' + a*y - b*u = 0 (exact data, float64, seconds)."""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rpinn.elimination.errors import DataError, TrainingError
+from rpinn.learning import FitConfig, fit, paper
+
+from .conftest import TRUE_A, TRUE_B, lag_bundle, lag_data
+
+SMALL = dict(hidden=(16, 16), warmup_epochs=20, warmup_lbfgs=100, epochs=10, lbfgs_iters=200, batch_size=128)
+
+
+def test_rpinn_recovers_lag_parameters(bundle, data):
+    r = fit(bundle, data, FitConfig(**SMALL))
+    assert abs(r.estimates["a"] - TRUE_A) / TRUE_A < 1e-2
+    assert abs(r.estimates["b"] - TRUE_B) / TRUE_B < 1e-2
+    assert r.config["segments_used"] == 2                      # split at the input jump
+    assert r.config["variable_projection"] is True
+    d = r.to_dict()
+    assert set(d) == {"parameters", "seconds", "epochs", "history", "config"}
+    assert d["parameters"]["a"]["true"] == TRUE_A
+    assert math.isclose(d["parameters"]["a"]["rel_error"], abs(r.estimates["a"] - TRUE_A) / TRUE_A)
+    assert len(d["history"]["loss"]) == d["epochs"] == r.epochs
+    json.loads(r.to_json())
+    np.testing.assert_allclose(r.fitted["y"], data.outputs["y"], atol=2e-3)
+
+
+def test_gradient_path_without_variable_projection(bundle, data):
+    r = fit(bundle, data, FitConfig(**{**SMALL, "varpro": False, "epochs": 40, "lbfgs_iters": 400}))
+    assert r.config["variable_projection"] is False
+    assert abs(r.estimates["a"] - TRUE_A) / TRUE_A < 2e-2
+    assert abs(r.estimates["b"] - TRUE_B) / TRUE_B < 2e-2
+
+
+def test_same_seed_same_result(bundle, data):
+    cfg = FitConfig(**{**SMALL, "warmup_lbfgs": 25, "lbfgs_iters": 25})
+    a, b = fit(bundle, data, cfg), fit(bundle, data, cfg)
+    assert a.estimates == b.estimates
+    assert a.history["loss"] == b.history["loss"]
+    c = fit(bundle, data, FitConfig(**{**SMALL, "warmup_lbfgs": 25, "lbfgs_iters": 25, "seed": 1}))
+    assert c.history["loss"] != a.history["loss"]
+
+
+def test_autograd_engine_gives_the_same_fit(bundle, data):
+    cfg = dict(SMALL, warmup_epochs=3, warmup_lbfgs=0, epochs=2, lbfgs_iters=0)
+    a = fit(bundle, data, FitConfig(**cfg, engine="taylor"))
+    b = fit(bundle, data, FitConfig(**cfg, engine="autograd"))
+    assert np.allclose(a.history["loss"], b.history["loss"], rtol=1e-9)
+
+
+def test_paper_config_runs_and_reports(bundle, data):
+    cfg = paper(epochs=2, batches_per_epoch=5, hidden=(8, 4))
+    r = fit(bundle, data, cfg)
+    assert r.config["paper"] is True and r.config["segments_used"] == 1
+    assert r.config["residual"] == "square_of_sum"
+    assert r.epochs == 2 and np.isfinite(r.estimates["a"])
+
+
+def test_unlearnable_parameter_is_warned(data):
+    b = lag_bundle()
+    b.parameters.append({"name": "c", "guess": 5.0, "bounds": [None, None], "true": None})
+    r = fit(b, data, FitConfig(**{**SMALL, "warmup_lbfgs": 20, "lbfgs_iters": 20}))
+    assert any("'c' appears in no selected ARR" in w for w in r.warnings)
+    assert r.estimates["c"] == 5.0
+
+
+def test_bad_data_errors(bundle):
+    d = lag_data()
+    d.outputs = {"z": d.outputs["y"]}
+    with pytest.raises(DataError, match="signal 'y' is missing"):
+        fit(bundle, d, FitConfig(**SMALL))
+    d = lag_data()
+    d.outputs["y"][5] = np.nan
+    with pytest.raises(DataError, match="column 'y' has 1 non-finite"):
+        fit(bundle, d, FitConfig(**SMALL))
+    d = lag_data()
+    d.t[10] = d.t[9]
+    with pytest.raises(DataError, match="not strictly increasing"):
+        fit(bundle, d, FitConfig(**SMALL))
+    d = lag_data(jump=0.01)
+    with pytest.raises(DataError, match="segment 0 .* only 2 samples"):
+        fit(bundle, d, FitConfig(**SMALL))
+
+
+@pytest.mark.parametrize("opt,value,match", [
+    ("method", "magic", "unknown method"), ("engine", "fd", "unknown derivative engine"),
+    ("epochs", -1, "negative"), ("lr", 0.0, "learning rate"), ("residual", "abs", "unknown residual"),
+    ("device", "tpu", "unknown device"), ("hidden", (), "hidden layer")])
+def test_bad_options(bundle, data, opt, value, match):
+    with pytest.raises(TrainingError, match=match):
+        fit(bundle, data, FitConfig(**{opt: value}))
+
+
+def test_unknown_arr_name(bundle, data):
+    with pytest.raises(TrainingError, match="no ARR named 'ARR9'"):
+        fit(bundle, data, FitConfig(arrs=["ARR9"]))
+
+
+def test_divergence_is_a_clear_error_with_last_good_state(bundle, data):
+    with pytest.raises(TrainingError, match="loss (is not finite|grew)") as info:
+        fit(bundle, data, FitConfig(**{**SMALL, "varpro": False, "lr": 1e9, "warmup_epochs": 0,
+                                       "warmup_lbfgs": 0, "epochs": 50}))
+    assert "last good state" in str(info.value)
+    assert set(info.value.last_good) == {"a", "b"}
+
+
+def test_import_does_not_load_sympy():
+    code = "import sys, rpinn.learning, rpinn.learning.fit, rpinn.learning.state_pinn; print('sympy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
