@@ -5,7 +5,9 @@ contains unknown ``i`` plus one or two unknowns nearby (local coupling) and,
 with a small probability, one far away; ``φ`` sensor equations measure one
 unknown each. The structural redundancy is then exactly ``φ``.
 
-Run: ``.venv/bin/python bench/structure.py`` (prints a table; not a test).
+Then runs the whole structural front end (MSOs and differentiation plans) on
+every bundled system. Run: ``.venv/bin/python bench/structure.py`` (prints two
+tables; not a test).
 """
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ from rpinn.elimination.structural.graph import Structure
 from rpinn.elimination.structural.mso import find_msos
 
 
-def random_structure(n: int, phi: int, seed: int, far: float = 0.1) -> Structure:
+def random_structure(n: int, phi: int, seed: int, far: float = 0.4) -> Structure:
     rng = random.Random(seed)
     m = n - phi
     rows: dict[str, set[int]] = {}
@@ -40,17 +42,31 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     args = ap.parse_args(argv)
-    cases = [(50, 3), (50, 4), (100, 3), (100, 4), (200, 3), (200, 4)]
-    print(f"{'equations':>9} {'redundancy':>10} {'MSOs':>7} {'seconds':>9} {'us/MSO':>8}")
-    for n, phi in cases:
-        s = random_structure(n, phi, seed=args.seed * 1000 + n + phi)
+    # (equations, redundancy, probability of a far coupling per equation)
+    cases = [(50, 3, 0.4), (50, 4, 0.4), (100, 3, 0.4), (100, 4, 0.4), (200, 3, 0.4), (200, 4, 0.4),
+             (50, 4, 0.5), (100, 4, 0.5), (200, 3, 0.5)]
+    print(f"{'equations':>9} {'redundancy':>10} {'far':>5} {'MSOs':>7} {'seconds':>9} {'us/MSO':>8}")
+    for n, phi, far in cases:
+        s = random_structure(n, phi, seed=args.seed * 1000 + n + phi, far=far)
         assert redundancy(s) == phi
         best = float("inf")
         for _ in range(args.repeat):
             t0 = time.perf_counter()
             msos = find_msos(s)
             best = min(best, time.perf_counter() - t0)
-        print(f"{n:>9} {phi:>10} {len(msos):>7} {best:>9.3f} {1e6 * best / max(1, len(msos)):>8.0f}")
+        print(f"{n:>9} {phi:>10} {far:>5.2f} {len(msos):>7} {best:>9.3f} {1e6 * best / max(1, len(msos)):>8.0f}")
+    # the whole front end (MSOs and differentiation plans) on the bundled systems
+    from rpinn.elimination.structural import analyse
+    from rpinn.systems import bundled, load
+    print()
+    print(f"{'system':>16} {'MSOs':>5} {'max sum c_e':>11} {'seconds':>9}")
+    for name in bundled():
+        model = load(name)
+        t0 = time.perf_counter()
+        report = analyse(model)
+        dt = time.perf_counter() - t0
+        top = max((sum(m.plan.equation_orders.values()) for m in report.msos), default=0)
+        print(f"{name:>16} {len(report.msos):>5} {top:>11} {dt:>9.3f}")
 
 
 if __name__ == "__main__":

@@ -129,7 +129,8 @@ def rule_kwargs(quantile, margin, persistence) -> dict:
 @click.option("--fault-free-until", type=float, default=None,
               help="Calibrate on the data up to this time instead (declared fault-free).")
 @fdi_options
-@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="Report as a text table or as JSON.")
 @click.option("--plots", "plots_dir", type=click.Path(file_okay=False), default=None,
               help="Write one PNG per ARR (normalised residual, threshold, masked zones, fault time).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Write the report here.")

@@ -99,6 +99,42 @@ def _solve_level(eqs: list[sp.Expr], unknowns: list[sp.Symbol], rng: random.Rand
     raise fail
 
 
+_PROLONGED: dict[int, tuple[Model, int, dict]] = {}
+
+
+def _prolonged(model: Model, top: int) -> dict[str, list[sp.Expr]]:
+    """``D^k residual(e)`` for k <= top, cached per model object (small LRU)."""
+    hit = _PROLONGED.get(id(model))
+    if hit is not None and hit[0] is model and hit[1] >= top:
+        return hit[2]
+    ders = {e.name: prolong(e.residual, model.signals, top) for e in model.equations}
+    if len(_PROLONGED) >= 8:
+        _PROLONGED.pop(next(iter(_PROLONGED)))
+    _PROLONGED[id(model)] = (model, top, ders)
+    return ders
+
+
+def free_algebraic(model: Model) -> tuple[str, ...]:
+    """Algebraic variables that no algebraic equation determines (hidden inputs, e.g. an unmeasured inflow).
+
+    The algebraic variables left unmatched by a maximum matching with the
+    model's algebraic equations; :func:`sample_jets` draws their jets at
+    random, like inputs.
+    """
+    import networkx as nx
+
+    alg = [e for e in model.equations if e.kind == "algebraic"]
+    G = nx.Graph()
+    G.add_nodes_from(("z", z) for z in model.algebraic)
+    G.add_nodes_from(("e", e.name) for e in alg)
+    for e in alg:
+        for z in model.variables_of(e.name):
+            if z in model.algebraic:
+                G.add_edge(("e", e.name), ("z", z))
+    matching = nx.bipartite.hopcroft_karp_matching(G, top_nodes=[("z", z) for z in model.algebraic])
+    return tuple(z for z in model.algebraic if ("z", z) not in matching)
+
+
 def sample_jets(model: Model, orders: dict[str, int], seed: int = 0) -> dict[sp.Symbol, sp.Expr]:
     """A random point of the model's jet space, consistent with the model.
 
@@ -117,7 +153,9 @@ def sample_jets(model: Model, orders: dict[str, int], seed: int = 0) -> dict[sp.
         ``Symbol -> value`` for every parameter and constant symbol and every
         jet of every signal up to the needed order (states one order more).
         Values are exact rationals unless an algebraic equation had to be
-        solved numerically (then 50-digit sympy Floats).
+        solved numerically (then 50-digit sympy Floats). Algebraic variables
+        that no algebraic equation determines (:func:`free_algebraic`) are
+        drawn at random like inputs.
     """
     rng = random.Random(seed)
     top = max(orders.values(), default=0)
@@ -126,12 +164,14 @@ def sample_jets(model: Model, orders: dict[str, int], seed: int = 0) -> dict[sp.
         vals[constant(name)] = _parameter_value(rng, p.true if p.true is not None else p.guess)
     for s in model.states:
         vals[jet(s, 0)] = _draw(rng)
-    for u in model.inputs:
+    free = free_algebraic(model)
+    for u in model.inputs + free:
         for k in range(top + 2):
             vals[jet(u, k)] = _draw(rng)
-    ders = {e.name: prolong(e.residual, model.signals, top) for e in model.equations}
+    ders = _prolonged(model, top)
+    determined = [z for z in model.algebraic if z not in free]
     for level in range(top + 1):
-        unknowns = ([jet(s, level + 1) for s in model.states] + [jet(z, level) for z in model.algebraic]
+        unknowns = ([jet(s, level + 1) for s in model.states] + [jet(z, level) for z in determined]
                     + [jet(y, level) for y in model.outputs])
         eqs = [sp.expand(ders[e.name][level].xreplace(vals)) for e in model.equations]
         vals.update(_solve_level(eqs, unknowns, rng, level, model))
@@ -187,3 +227,17 @@ def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> 
                 sensitive[p] = _relative(terms, moved) > NONZERO
     return CheckResult(holds=all(r <= ZERO for r in residuals), residuals=tuple(residuals),
                        sensitive=sensitive, witness=witness)
+
+
+def expr_of(node: dict) -> sp.Expr:
+    """sympy expression of an AST node (``sig``/``var`` leaves become jet symbols)."""
+    from .ast import fold
+
+    return fold(node, num=lambda f: sp.Rational(f.numerator, f.denominator), sig=jet, var=jet,
+                par=constant, const=constant, add=lambda a: sp.Add(*a), mul=lambda a: sp.Mul(*a),
+                pow=lambda b, n: b ** n)
+
+
+def check_bundle(model: Model, bundle, *, seed: int = 0, points: int = 3) -> dict[str, CheckResult]:
+    """:func:`vanishes` for every ARR of a bundle, by ARR name."""
+    return {a.name: vanishes(model, expr_of(a.expr), seed=seed, points=points) for a in bundle.arrs}

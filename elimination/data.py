@@ -207,8 +207,9 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
     missing = [s for s in (*inputs, *outputs) if s not in cols]
     if missing:
         hints = []
+        others = [h for h in header if h not in expected]
         for s in missing:
-            close = difflib.get_close_matches(s, [h for h in header if h not in expected], n=1)
+            close = [h for h in others if h.lower() == s.lower()] or difflib.get_close_matches(s, others, n=1)
             if close:
                 hints.append(f"{close[0]!r} -> {s!r}")
         rename = f" (rename {', '.join(hints)})" if hints else ""
@@ -231,11 +232,11 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
         k = int(bad[0])
         unit = "lines" if not path.endswith(".npz") else "rows"
         if d[k] == 0:
-            raise DataError(f"duplicate time stamp t = {t[k]!r} at {unit} {lines[k]} and {lines[k + 1]}",
+            raise DataError(f"duplicate time stamp t = {float(t[k])!r} at {unit} {lines[k]} and {lines[k + 1]}",
                             file=path, where=f"column {tname}",
                             fix="remove the repeated sample (each time stamp must appear once)")
-        raise DataError(f"time is not strictly increasing: t = {t[k + 1]!r} at {unit[:-1]} {lines[k + 1]} comes "
-                        f"after t = {t[k]!r}", file=path, where=f"column {tname}",
+        raise DataError(f"time is not strictly increasing: t = {float(t[k + 1])!r} at {unit[:-1]} {lines[k + 1]} "
+                        f"comes after t = {float(t[k])!r}", file=path, where=f"column {tname}",
                         fix="sort the rows by time")
     ins = {s: cols[s] for s in inputs}
     outs = {s: cols[s] for s in outputs}

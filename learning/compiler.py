@@ -131,8 +131,8 @@ def parameter_degree(node: Node) -> int:
 AffineForm = dict  # {None: c, name: coefficient}, values are floats or tensors
 
 
-def compile_affine(node: Node, constants: Mapping[str, float], *, where: str = "expr"
-                   ) -> Callable[[Jets], AffineForm]:
+def compile_affine(node: Node, constants: Mapping[str, float], *, allow_unknowns: bool = False,
+                   where: str = "expr") -> Callable[[Jets], AffineForm]:
     """Compile an expression affine in the parameters into its coefficients.
 
     Returns ``g(jets) -> {None: c, p: A_p, ...}`` with ``expr = c + sum_p A_p * p``
@@ -147,9 +147,14 @@ def compile_affine(node: Node, constants: Mapping[str, float], *, where: str = "
     if deg > 1:
         raise FormatError(f"expression is of degree {deg} in the parameters, not affine", where=where,
                           fix="use the gradient path for this relation (variable projection needs affine ARRs)")
-    validate_expr(node)
+    validate_expr(node, allow_unknowns=allow_unknowns)
     const_of = _leaf_checks(constants, where)
     get = _jet_getter("signal", where)
+    get_var = _jet_getter("unknown", where)
+
+    def var(name: str, d: int):
+        leaf = get_var(name, d)
+        return lambda jets: {None: leaf(jets, None)}
 
     def num(f: Fraction):
         value = float(f)
@@ -203,7 +208,8 @@ def compile_affine(node: Node, constants: Mapping[str, float], *, where: str = "
             return out
         return f
 
-    return fold(node, num=num, sig=sig, par=par, const=const, add=add, mul=mul, pow=pow_)
+    return fold(node, num=num, sig=sig, par=par, const=const, add=add, mul=mul, pow=pow_,
+                var=var if allow_unknowns else None)
 
 
 def term_scale_fn(node: Node, constants: Mapping[str, float], *, where: str = "expr") -> Callable[[Jets, Params], torch.Tensor]:

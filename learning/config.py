@@ -47,7 +47,7 @@ class FitConfig:
     dtype: str = "float64"
     warmup_epochs: int = 150
     warmup_lbfgs: int = 300
-    epochs: int = 100
+    epochs: int = 0
     batch_size: int = 1024
     batches_per_epoch: int | None = None
     lr: float = 3e-3
@@ -55,7 +55,7 @@ class FitConfig:
     w_y: float = 0.5
     w_r: float = 0.5
     residual: str = "sum_of_squares"
-    arr_scale: str = "data"
+    arr_scale: str = "balanced"
     varpro: bool = True
     jump_margin: float = 0.0
     tol: float = 1e-9
@@ -78,8 +78,8 @@ class FitConfig:
             bad("dtype", f"unknown dtype {self.dtype!r}", "use float32 or float64")
         if self.residual not in ("sum_of_squares", "square_of_sum"):
             bad("residual", f"unknown residual form {self.residual!r}", "use sum_of_squares or square_of_sum")
-        if self.arr_scale not in ("data", "none"):
-            bad("arr_scale", f"unknown ARR scaling {self.arr_scale!r}", "use data or none")
+        if self.arr_scale not in ("balanced", "data", "none"):
+            bad("arr_scale", f"unknown ARR scaling {self.arr_scale!r}", "use balanced, data or none")
         for name in ("warmup_epochs", "warmup_lbfgs", "epochs", "lbfgs_iters"):
             if getattr(self, name) < 0:
                 bad(name, f"{name} = {getattr(self, name)} is negative", "use 0 or more")

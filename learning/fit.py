@@ -177,14 +177,17 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
                       params=list(net.parameters()))
         # 2. ARR scales and initial parameters from the warm-up surrogate
         full = lay.full()
-        if config.arr_scale == "data":
+        if config.arr_scale != "none":
             jets, _ = jets_at(full[0])
-            mask = lay.colloc
-            loss_r.set_scales({n: v[:, mask] for n, v in jets.items()},
+            loss_r.set_scales({n: v[:, lay.colloc] for n, v in jets.items()},
                               {n: torch.as_tensor(loss_r.guess[n], dtype=dtype, device=device) for n in names})
         if use_varpro:
             jets, _ = jets_at(full[0])
             state["values"] = loss_r.solve(jets, full[2])
+        if config.arr_scale == "balanced":
+            jets, pred0 = jets_at(full[0])
+            target = float(data_loss(pred0, full[0], full[1]).detach()) * config.extra.get("balance", 1.0)
+            loss_r.set_residual_scales({n: v[:, lay.colloc] for n, v in jets.items()}, current_params(), target)
         # 3. joint training
         trainer.adam("joint", lambda g: joint(*lay.sample(config.batch_size, g)), config.epochs, batches,
                      config.lr, gen, config.tol, config.patience)

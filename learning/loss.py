@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 
 from rpinn.elimination.ast import Arr, signal_orders
@@ -38,13 +39,16 @@ class ArrLoss:
     residual : ``"sum_of_squares"`` or ``"square_of_sum"``
     """
 
-    def __init__(self, arrs: list[Arr], constants: dict, parameters: list[dict], *, residual: str):
+    def __init__(self, arrs: list[Arr], constants: dict, parameters: list[dict], *, residual: str,
+                 allow_unknowns: bool = False):
         self.arrs = arrs
         self.residual = residual
-        self.fns = [compile_expr(a.expr, constants, where=f"arrs.{a.name}") for a in arrs]
+        self.fns = [compile_expr(a.expr, constants, allow_unknowns=allow_unknowns, where=f"arrs.{a.name}")
+                    for a in arrs]
         self.scale_fns = [term_scale_fn(a.expr, constants, where=f"arrs.{a.name}") for a in arrs]
         self.affine = all(parameter_degree(a.expr) <= 1 for a in arrs)
-        self.affine_fns = [compile_affine(a.expr, constants, where=f"arrs.{a.name}") for a in arrs] \
+        self.affine_fns = [compile_affine(a.expr, constants, allow_unknowns=allow_unknowns,
+                                          where=f"arrs.{a.name}") for a in arrs] \
             if self.affine else None
         self.names = [p["name"] for p in parameters]
         self.guess = {p["name"]: float(p["guess"]) if p.get("guess") is not None else 1.0 for p in parameters}
@@ -69,6 +73,13 @@ class ArrLoss:
         with torch.no_grad():
             s = [float(f(jets, params)) for f in self.scale_fns]
         self.scales = [v if math.isfinite(v) and v > 0 else 1.0 for v in s]
+
+    def set_residual_scales(self, jets, params, target: float = 1.0) -> None:
+        """Rescale every ARR so that its mean square on the given jets is ``target / len(arrs)``."""
+        with torch.no_grad():
+            rms = [float(torch.sqrt(torch.mean(f(jets, params) ** 2))) for f in self.fns]
+        k = math.sqrt(max(target, 1e-300) / len(self.fns))
+        self.scales = [r / k if math.isfinite(r) and r > 0 else s for r, s in zip(rms, self.scales)]
 
     def residuals(self, jets, params) -> list[torch.Tensor]:
         """Scaled residual of every ARR, same shape as the jets' batch."""
@@ -109,8 +120,9 @@ class ArrLoss:
                     cols[n].append(a[n] * sw)
             A = torch.stack([torch.cat(cols[n]) for n in self.used], dim=1)
             b = torch.cat(rhs)
-            norms = A.norm(dim=0).clamp_min(1e-300)
-            mu = torch.linalg.lstsq((A / norms).cpu(), b.cpu().unsqueeze(1)).solution[:, 0] / norms.cpu()
+            An, bn = A.cpu().numpy(), b.cpu().numpy()
+        norms = np.maximum(np.sqrt((An * An).sum(0)), 1e-300)
+        mu = np.linalg.lstsq(An / norms, bn, rcond=None)[0] / norms
         out = {n: self.guess[n] for n in self.names}
         for n, m in zip(self.used, mu.tolist()):
             lo, hi = self.bounds[n]

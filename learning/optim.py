@@ -148,6 +148,6 @@ class Trainer:
             self.project()
             loss, parts = full_loss()
             self._record(stage, float(loss.detach()), parts)
-            losses.append(float(loss))
+            losses.append(float(loss.detach()))
             if self._plateau(losses, tol, patience) or self._out_of_time():
                 break

@@ -4,13 +4,16 @@ Default rule: the smallest derivative order ``q`` such that the ARRs whose
 highest signal derivative is at most ``q`` involve every parameter that any
 ARR of the bundle involves; then every such ARR that involves a parameter
 (more relations of the same low order add information at no extra
-derivative cost). ``names`` overrides. A parameter that no selected ARR
+derivative cost), keeping only those affine in the parameters when they
+still cover them (variable projection needs affine ARRs). ``names`` overrides. A parameter that no selected ARR
 involves cannot be learned: it is reported in the warnings and kept at its guess.
 """
 from __future__ import annotations
 
 from rpinn.elimination.ast import Arr, ArrBundle, names_of, signal_orders
 from rpinn.elimination.errors import TrainingError
+
+from .compiler import parameter_degree
 
 
 def arr_order(arr: Arr) -> int:
@@ -47,6 +50,9 @@ def select_arrs(bundle: ArrBundle, names: list[str] | None = None) -> tuple[list
             covered = set().union(*(names_of(a.expr, "par") for a in low))
             if covered >= wanted:
                 chosen = [a for a in low if names_of(a.expr, "par")] or low[:1]
+                affine = [a for a in chosen if parameter_degree(a.expr) <= 1]
+                if set().union(*(names_of(a.expr, "par") for a in affine)) >= covered:
+                    chosen = affine          # affine ARRs allow variable projection
                 break
     warnings = []
     used = set().union(*(names_of(a.expr, "par") for a in chosen))

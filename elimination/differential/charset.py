@@ -85,7 +85,7 @@ def characteristic_set(ring: JetRing, ranking: Ranking, system: list, hooks: Hoo
 
     def essential(r, chain):
         if not factor:
-            return ring.primitive(r)
+            return ring.primitive(r, full=True)
         return essential_factor(ring, r, lambda: _nonzero_factors(ring, [red(h, chain) for h in nonzero]))
 
     originals = [ring.primitive(p) for p in system if not p.is_zero()]

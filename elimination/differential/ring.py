@@ -128,29 +128,62 @@ class JetRing:
         return out
 
     # -- normalisation -------------------------------------------------
-    def primitive(self, f, rng: random.Random | None = None):
+    def primitive(self, f, rng: random.Random | None = None, *, full: bool = False):
         """``f`` divided by its content over the coefficients (integers and parameters).
 
         The content with respect to the jets is a polynomial in parameters and
         constants, non-zero on the generic component, so removing it keeps the
-        relation. Sign: positive leading coefficient in the ring's lex order.
+        relation. By default only the integer content and the monomial content
+        in the coefficients are removed (cheap, C-level); ``full`` also
+        removes any polynomial content. Sign: positive leading coefficient in
+        the ring's lex order.
         """
         if f.is_zero():
             return f
         _c, f = f.primitive()
         degs = f.degrees()
-        if any(degs[self.n_jets:]) and any(degs[: self.n_jets]):
-            rng = rng or random.Random(len(f))
-            jets = [i for i in range(self.n_jets) if degs[i]]
-            for _attempt in range(4):
-                g = f.subs({i: rng.randint(2, 1 << 20) for i in jets})
-                if not g.is_zero():
-                    c = f.gcd(g)
-                    if not c.is_constant():
-                        f = f / c
-                    break
+        if any(degs[self.n_jets:]):
+            mono = f.term_content().degrees()
+            if any(mono[self.n_jets:]):
+                e = [0] * self.n_jets + list(mono[self.n_jets:])
+                f = f / self.ctx.from_dict({tuple(e): 1})
+            if full and any(degs[: self.n_jets]):
+                f = self._divide_content(f, f.degrees(), rng or random.Random(len(f)))
         if f.leading_coefficient() < 0:
             f = -f
+        return f
+
+    def _divide_content(self, f, degs, rng: random.Random):
+        """Divide out the content of ``f`` over the coefficients (a polynomial in parameters).
+
+        The content divides every specialisation of the jets, so it divides the
+        gcd of two random specialisations (small polynomials in the
+        parameters): usually 1, which ends the search at once. Otherwise each
+        irreducible factor of that gcd is divided out as often as it divides
+        ``f`` exactly.
+        """
+        jets = [i for i in range(self.n_jets) if degs[i]]
+        evals = []
+        for _attempt in range(8):
+            g = f.subs({i: rng.randint(2, 1 << 16) for i in jets})
+            if not g.is_zero():
+                evals.append(g)
+                if len(evals) == 2:
+                    break
+        if not evals:
+            return f
+        cand = evals[0] if len(evals) == 1 else evals[0].gcd(evals[1])
+        if cand.is_constant():
+            return f
+        _c, facs = cand.factor()
+        for p, _e in facs:
+            if p.is_constant():
+                continue
+            while True:
+                q, r = divmod(f, p)
+                if not r.is_zero():
+                    break
+                f = q
         return f
 
     def squarefree(self, f):

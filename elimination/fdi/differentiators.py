@@ -92,6 +92,15 @@ class Differentiator(ABC):
         """Boolean array, True where the estimates are reliable (away from input jumps and record ends)."""
         return ~(K.jump_mask(t, jump_times, self.radius(t)) | K.edge_mask(len(t), self.edge(len(t))))
 
+    def unit_covariance(self, t: np.ndarray, orders: Mapping[str, int]) -> np.ndarray | None:
+        """Covariance of the jet estimates of one signal under unit white noise (``M[k, l]`` for orders
+        ``k, l``; per sample on non-uniform grids), or None when the estimator cannot say."""
+        return None
+
+    def for_orders(self, orders: Mapping[str, int]) -> "Differentiator":
+        """The estimator to use for an ARR needing these orders (default: this one)."""
+        return self
+
     def resolved(self, n: int, orders: Mapping[str, int]) -> dict[str, Any]:
         """Description with defaults resolved for a record of ``n`` samples."""
         return self.describe()
@@ -151,6 +160,12 @@ class SavitzkyGolay(Differentiator):
         self.degree = None if degree is None else int(degree)
         self.window = None if window is None else _odd_window(window, self.degree or 2)
 
+    def for_orders(self, orders):
+        """With the default degree, each ARR gets the lowest-noise degree for its own highest order."""
+        if self.degree is not None:
+            return self
+        return SavitzkyGolay(self.window, self.effective_degree(orders))
+
     def effective_degree(self, orders: Mapping[str, int]) -> int:
         return self.degree if self.degree is not None else max(2, max(orders.values(), default=0))
 
@@ -199,47 +214,56 @@ class SavitzkyGolay(Differentiator):
     def describe(self):
         return {"name": self.name, "window": self.window, "degree": self.degree}
 
+    def unit_covariance(self, t, orders):
+        t = np.asarray(t, dtype=float)
+        top = max(orders.values(), default=0)
+        return K.savgol_unit_covariance(t, self.effective_window(len(t), orders), self.effective_degree(orders), top)
+
     def resolved(self, n: int, orders: Mapping[str, int]) -> dict[str, Any]:
         """The window and degree actually used on a record of ``n`` samples."""
         return {"name": self.name, "window": self.effective_window(n, orders),
                 "degree": self.effective_degree(orders)}
 
 
-def noise_sigma(x: np.ndarray) -> float:
-    """Robust white-noise standard deviation from third differences (MAD; var of a 3rd difference is 20 σ²)."""
-    d = np.diff(np.asarray(x, dtype=float), 3)
-    if len(d) == 0:
-        return 0.0
-    return float(1.482602218505602 * np.median(np.abs(d - np.median(d))) / np.sqrt(20.0))
+noise_sigma = K.noise_sigma
 
 
 @register
 class SmoothingSpline(Differentiator):
-    """Smoothing spline fitted per segment between input jumps, differentiated analytically.
+    """Least-squares spline per segment between input jumps, differentiated analytically.
 
     Parameters
     ----------
     degree : int
         Spline degree (3 or 5; derivatives up to ``degree - 1`` are usable).
+    knot_spacing : int or None
+        Samples between interior knots (uniform in index). None: ``n // 100``
+        for a record of ``n`` samples, at least ``2 * degree`` -- the spline's
+        smoothing length, playing the role of the Savitzky–Golay window.
     smoothing : float or None
-        The residual sum of squares bound ``s`` of :class:`scipy.interpolate.UnivariateSpline`
-        per segment; None sets ``s = n * sigma**2`` with ``sigma`` the robust
-        noise estimate of :func:`noise_sigma` (Reinsch's rule).
-    radius_samples : int
+        If given, FITPACK chooses the knots itself so that the residual sum of
+        squares of each segment is at most ``smoothing * n_segment * sigma**2``
+        (``sigma`` from :func:`kernels.noise_sigma`; 1 is Reinsch's rule);
+        ``knot_spacing`` is then ignored.
+    radius_samples : int or None
         Samples masked on each side of a jump and at each record end (spline
-        ends are poorly determined).
+        ends are poorly determined). None: one knot spacing.
     """
 
     name = "spline"
 
-    def __init__(self, degree: int = 5, smoothing: float | None = None, radius_samples: int = 50):
+    def __init__(self, degree: int = 5, knot_spacing: int | None = None, smoothing: float | None = None,
+                 radius_samples: int | None = None):
         if degree not in (3, 5):
             raise DataError(f"spline degree {degree!r} must be 3 or 5", fix="use 5 for second derivatives")
         if smoothing is not None and not (np.isfinite(smoothing) and smoothing >= 0):
             raise DataError(f"spline smoothing {smoothing!r} must be a finite number >= 0", fix="or leave it unset")
+        if knot_spacing is not None and (int(knot_spacing) < 1):
+            raise DataError(f"knot spacing {knot_spacing!r} must be >= 1 sample", fix="e.g. 100")
         self.degree = int(degree)
+        self.knot_spacing = None if knot_spacing is None else int(knot_spacing)
         self.smoothing = smoothing
-        self.radius_samples = int(radius_samples)
+        self.radius_samples = None if radius_samples is None else int(radius_samples)
 
     def check_orders(self, orders):
         worst = max(orders.values(), default=0)
@@ -248,32 +272,50 @@ class SmoothingSpline(Differentiator):
             raise DataError(f"derivative order {worst} of {name} needs a spline of degree > {worst}",
                             fix="use degree 5 (orders up to 4)")
 
+    def spacing(self, n: int) -> int:
+        return self.knot_spacing if self.knot_spacing is not None else max(n // 50, 2 * self.degree)
+
     def derivatives(self, t, x, max_order, jump_times=()):
-        from scipy.interpolate import UnivariateSpline
+        from scipy.interpolate import LSQUnivariateSpline, UnivariateSpline
         t = np.asarray(t, dtype=float)
+        x = np.asarray(x, dtype=float)
         _check_grid(t)
         self.check_orders({"signal": max_order})
         cuts = [0] + [int(np.searchsorted(t, tj)) for tj in sorted(jump_times) if t[0] < tj < t[-1]] + [len(t)]
         out = np.full((max_order + 1, len(t)), np.nan)
+        step = self.spacing(len(t))
         for a, b in zip(cuts[:-1], cuts[1:]):
-            if b - a <= self.degree + 1:
-                continue  # too short to fit: left NaN, and masked by the jump radius
+            if b - a <= 2 * (self.degree + 1):
+                continue  # too short to fit: left NaN (masked)
             ts, xs = t[a:b], x[a:b]
-            s = self.smoothing if self.smoothing is not None else (b - a) * noise_sigma(xs) ** 2
-            spl = UnivariateSpline(ts, xs, k=self.degree, s=s)
+            if self.smoothing is not None:
+                spl = UnivariateSpline(ts, xs, k=self.degree, s=self.smoothing * (b - a) * noise_sigma(xs, ts) ** 2)
+            else:
+                knots = ts[step:len(ts) - step:step]
+                spl = LSQUnivariateSpline(ts, xs, knots, k=self.degree)
             for k in range(max_order + 1):
                 out[k, a:b] = spl.derivative(k)(ts) if k else spl(ts)
         return out
 
+    def _radius_samples(self, n: int) -> int:
+        return self.radius_samples if self.radius_samples is not None else self.spacing(n)
+
     def radius(self, t):
-        return float(self.radius_samples * np.max(np.diff(np.asarray(t, dtype=float))))
+        t = np.asarray(t, dtype=float)
+        return float(self._radius_samples(len(t)) * np.max(np.diff(t)))
 
     def edge(self, n):
-        return self.radius_samples
+        return self._radius_samples(n)
 
     def describe(self):
-        return {"name": self.name, "degree": self.degree, "smoothing": self.smoothing,
-                "radius_samples": self.radius_samples}
+        return {"name": self.name, "degree": self.degree, "knot_spacing": self.knot_spacing,
+                "smoothing": self.smoothing, "radius_samples": self.radius_samples}
+
+    def resolved(self, n, orders):
+        d = self.describe()
+        d["knot_spacing"] = None if self.smoothing is not None else self.spacing(n)
+        d["radius_samples"] = self._radius_samples(n)
+        return d
 
 
 @register

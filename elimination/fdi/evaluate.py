@@ -87,6 +87,31 @@ def exact_value(node: A.Node, point: Mapping[Jet, Fraction | int], parameters: M
                   add=lambda args: sum(args, Fraction(0)), mul=mul, pow=lambda b, n: b ** n)
 
 
+def partial(node: A.Node, jet: Jet) -> A.Node | None:
+    """The AST of ``∂ node / ∂ jet`` (jets are independent variables), or None when it is identically 0."""
+    if "sig" in node:
+        return A.num(1) if (node["sig"], node["d"]) == tuple(jet) else None
+    op = node.get("op")
+    if op is None:
+        return None
+    args = node["args"]
+    if op == "add":
+        terms = [d for d in (partial(a, jet) for a in args) if d is not None]
+        return A.add(*terms) if terms else None
+    if op == "mul":
+        terms = []
+        for i, a in enumerate(args):
+            d = partial(a, jet)
+            if d is not None:
+                terms.append(A.mul(*(list(args[:i]) + [d] + list(args[i + 1:]))))
+        return A.add(*terms) if terms else None
+    base, n = args[0], int(args[1]["num"])
+    d = partial(base, jet)
+    if d is None:
+        return None
+    return A.mul(A.num(n), A.pow_(base, n - 1), d)
+
+
 # -- lowering: AST -> SSA instructions ----------------------------------------------------------
 # An operand is ("c", Fraction) for a folded constant or ("v", index) for an SSA value.
 # Instructions: ("load", jet_index) | ("mul", a, b) | ("add", a, b) with a, b operands (b may be "c").

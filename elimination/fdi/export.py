@@ -61,10 +61,7 @@ def evaluate(jets, names=None):
     return out
 
 
-def estimate_jets(t, signals):
-    """Jets the ARRs need, by the exported Savitzky-Golay differentiator."""
-    if DIFFERENTIATOR is None:
-        raise ValueError("exported without a differentiator: estimate the jets yourself and call evaluate()")
+def _check(t, signals):
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or len(t) < 2 or np.any(np.diff(t) <= 0):
         raise ValueError("t must be a strictly increasing 1-D array")
@@ -76,36 +73,71 @@ def estimate_jets(t, signals):
         if x.shape != t.shape or not np.all(np.isfinite(x)):
             raise ValueError(f"signal {name!r} must be finite and have one value per time stamp")
         cols[name] = x
-    window = DIFFERENTIATOR["window"] or max(2 * (len(t) // 50) + 1, DEGREE + 3 + DEGREE % 2)
+    return t, cols
+
+
+def _window(n, degree):
+    return DIFFERENTIATOR["window"] or max(2 * (n // 50) + 1, degree + 3 + degree % 2)
+
+
+def estimate_jets(t, signals, arr):
+    """Jets ARR ``arr`` needs, by the exported Savitzky-Golay differentiator."""
+    if DIFFERENTIATOR is None:
+        raise ValueError("exported without a differentiator: estimate the jets yourself and call evaluate()")
+    t, cols = _check(t, signals)
+    group = next(g for g in GROUPS if arr in g["arrs"])
+    window = _window(len(t), group["degree"])
     if len(t) < window:
         raise ValueError(f"record has {len(t)} samples, fewer than the window of {window}")
-    return savgol_jets(t, cols, ORDERS, window, DEGREE), window
+    return savgol_jets(t, cols, group["orders"], window, group["degree"])
 
 
 def residuals(t, signals, jump_times=None):
-    """``(values, valid)``: residual arrays and masks ``{ARR: array}``.
+    """``(values, valid, statistic)``: residual arrays, masks and the thresholded statistic ``{ARR: array}``.
 
-    ``jump_times`` are the input jump times (detected in the inputs when None).
+    ``statistic`` is the residual divided by its noise standard deviation when
+    NORMALISE is true, else the residual itself. ``jump_times`` are the input
+    jump times (detected in the inputs when None).
     """
-    t = np.asarray(t, dtype=float)
-    jets, window = estimate_jets(t, signals)
+    if DIFFERENTIATOR is None:
+        raise ValueError("exported without a differentiator: estimate the jets yourself and call evaluate()")
+    t, cols = _check(t, signals)
     if jump_times is None:
-        jump_times = sorted({j for u in INPUTS for j in detect_jumps(t, signals[u])})
-    base = savgol_valid(t, list(jump_times), window)
-    values = evaluate(jets)
-    valid = {k: base & np.isfinite(v) for k, v in values.items()}
-    return values, valid
+        jump_times = sorted({j for u in INPUTS for j in detect_jumps(t, cols[u])})
+    sigmas = {x: noise_sigma(cols[x], t) for x in ORDERS} if NORMALISE else None
+    values, valid, statistic = {}, {}, {}
+    for group in GROUPS:
+        window = _window(len(t), group["degree"])
+        if len(t) < window:
+            raise ValueError(f"record has {len(t)} samples, fewer than the window of {window}")
+        jets = savgol_jets(t, cols, group["orders"], window, group["degree"])
+        base = savgol_valid(t, list(jump_times), window)
+        values.update(evaluate(jets, group["arrs"]))
+        for name in group["arrs"]:
+            valid[name] = base & np.isfinite(values[name])
+        if not NORMALISE:
+            continue
+        cov = savgol_unit_covariance(t, window, group["degree"], max(group["orders"].values()))
+        for name in group["arrs"]:
+            g = {}
+            for jet, (fn, n_work, needed) in _PARTIALS[name].items():
+                g[jet] = _blocked(fn, n_work, [jets[j] for j in needed], len(t))
+            scale = residual_scale(g, sigmas, {x: cov for x in group["orders"]}) if g else np.zeros(len(t))
+            statistic[name] = normalise(values[name], scale, valid[name])
+    values = {n: values[n] for n in ARRS}
+    valid = {n: valid[n] for n in ARRS}
+    return values, valid, ({n: statistic[n] for n in ARRS} if NORMALISE else values)
 
 
 def detect(t, signals, jump_times=None):
     """``{ARR: {"alarm", "first_alarm", "threshold"}}`` against the exported thresholds."""
     if THRESHOLDS is None:
         raise ValueError("exported without thresholds: calibrate in rpinn and export again")
-    values, valid = residuals(t, signals, jump_times)
+    values, valid, statistic = residuals(t, signals, jump_times)
     t = np.asarray(t, dtype=float)
     out = {}
     for name in ARRS:
-        first = first_alarm(t, values[name], valid[name], THRESHOLDS[name], PERSISTENCE)
+        first = first_alarm(t, statistic[name], valid[name], THRESHOLDS[name], PERSISTENCE)
         out[name] = {"alarm": first is not None, "first_alarm": first, "threshold": THRESHOLDS[name]}
     return out
 
@@ -136,11 +168,13 @@ def export_python(generator: ResidualGenerator, calibration: Calibration | None 
         If the calibration does not cover the generator's ARRs.
     """
     diff = generator.differentiator
+    normalise = generator.normalise and isinstance(diff, SavitzkyGolay)
     if isinstance(diff, SavitzkyGolay):
         dspec: Any = {"name": "savgol", "window": diff.window}
-        degree = diff.effective_degree(generator.orders)
+        groups: Any = [{"degree": d.effective_degree(orders), "orders": dict(orders), "arrs": list(names)}
+                       for d, names, orders in generator.groups]
     else:
-        dspec, degree = None, 0
+        dspec, groups = None, []
     if calibration is not None:
         missing = [n for n in generator.names if n not in calibration.thresholds]
         if missing:
@@ -160,7 +194,8 @@ def export_python(generator: ResidualGenerator, calibration: Calibration | None 
         + ", ".join(f"{k} = {v!r}" for k, v in generator.parameters.items()) + "." if generator.parameters
         else "The ARRs have no unknown parameters.",
         "",
-        "Use: residuals(t, signals) -> (values, valid); detect(t, signals); evaluate(jets); diagnose(alarmed).",
+        "Use: residuals(t, signals) -> (values, valid, statistic); detect(t, signals); evaluate(jets);",
+        "diagnose(alarmed).",
         "Model names appear only as string keys, never as identifiers.",
         '"""',
     ]
@@ -171,19 +206,26 @@ def export_python(generator: ResidualGenerator, calibration: Calibration | None 
             f"ORDERS = {dict(generator.orders)!r}",
             f"PARAMETERS = {dict(generator.parameters)!r}",
             f"DIFFERENTIATOR = {dspec!r}",
-            f"DEGREE = {degree!r}",
+            f"GROUPS = {groups!r}",
             f"THRESHOLDS = {thresholds!r}",
             f"PERSISTENCE = {persistence!r}",
+            f"NORMALISE = {normalise!r}",
             f"FAULTS = {list(sig.faults)!r}",
             "SIGNATURE = {" + ", ".join(f"{f!r}: frozenset({sorted(sig.sensitive[f])!r})" for f in sig.faults) + "}",
             f"TEXT = {({n: generator.bundle.arr(n).text for n in generator.names})!r}",
             ""]
-    programs = []
+    programs, partials = [], []
     for i, name in enumerate(generator.names):
         comp = generator.compiled[name]
         src = comp.source.replace("def _arr(", f"def _arr_{i}(", 1)
         body.append(f"# {name}: {re.sub(r'[^ -~]', '?', generator.bundle.arr(name).text)[:200]}")
         body.append(src)
         programs.append(f"    {name!r}: (_arr_{i}, {comp.n_work}, {list(comp.jets)!r}),")
+        entries = []
+        for j, (jet, p) in enumerate(generator.partials[name].items() if normalise else ()):
+            body.append(p.source.replace("def _arr(", f"def _arr_{i}_d{j}(", 1))
+            entries.append(f"{jet!r}: (_arr_{i}_d{j}, {p.n_work}, {list(p.jets)!r})")
+        partials.append(f"    {name!r}: {{{', '.join(entries)}}},")
     body.append("_PROGRAMS = {\n" + "\n".join(programs) + "\n}")
+    body.append("_PARTIALS = {\n" + "\n".join(partials) + "\n}")
     return "\n".join(head) + "\n" + "\n".join(body) + _DRIVER

@@ -69,40 +69,55 @@ def savgol_uniform(x, h, window, degree, max_order):
     return out
 
 
-def local_poly_design(t, window, degree, max_order, chunk=8192):
-    """Per-sample derivative weights of local polynomial fits on an arbitrary grid.
+def _local_fits(t, window, degree, max_order, chunk):
+    """Yield ``(start, stop, idx, weights, cov)`` for chunks of samples of a local polynomial fit.
 
     For each sample ``i`` the ``window`` nearest samples by index (the window
-    is shifted inwards at the record edges) are fitted by a polynomial of
-    ``degree`` in the scaled abscissa ``(t_j - t_i) / s_i`` (``s_i`` half the
-    window's span), which is differentiated at ``t_i``. Returns ``(starts,
-    weights)``, ``starts[i]`` the first index of sample ``i``'s window and
-    ``weights[k, i, :]`` the weights of the ``k``-th derivative.
+    is shifted inwards at the record edges) are fitted by least squares with a
+    polynomial of ``degree`` in the scaled abscissa ``u = (t_j - t_i) / s_i``
+    (``s_i`` half the window's span), solved by the normal equations
+    ``G a = Xᵀ x`` (well conditioned: ``|u| <= 2``). ``weights[c, k, :]`` give the
+    ``k``-th derivative at ``t_i`` as a weighted sum of the window's samples,
+    ``cov[c, k, l] = k! l! (G⁻¹)_{kl} / s_i^(k+l)`` their covariance for unit white noise.
     """
     n = len(t)
     m = window // 2
-    starts = np.clip(np.arange(n) - m, 0, n - window)
-    weights = np.empty((max_order + 1, n, window))
-    powers = np.arange(degree + 1)
+    fact = np.array([math.factorial(k) for k in range(max_order + 1)], dtype=float)
     for s in range(0, n, chunk):
         e = min(s + chunk, n)
-        idx = starts[s:e, None] + np.arange(window)[None, :]
+        starts = np.clip(np.arange(s, e) - m, 0, n - window)
+        idx = starts[:, None] + np.arange(window)[None, :]
         tw = t[idx]
         half = 0.5 * (tw[:, -1] - tw[:, 0])
         u = (tw - t[s:e, None]) / half[:, None]
-        vander = u[:, :, None] ** powers[None, None, :]
-        pinv = np.linalg.pinv(vander)  # (chunk, degree + 1, window)
-        for k in range(max_order + 1):
-            weights[k, s:e] = pinv[:, k, :] * (math.factorial(k) / half[:, None] ** k)
-    return starts, weights
+        vt = np.empty((e - s, degree + 1, window))                # Vandermonde, transposed: (c, P+1, W)
+        vt[:, 0, :] = 1.0
+        for p in range(1, degree + 1):
+            vt[:, p, :] = vt[:, p - 1, :] * u
+        gram = vt @ np.transpose(vt, (0, 2, 1))
+        ginv = np.linalg.inv(gram)                                 # (c, P+1, P+1)
+        coef = ginv[:, : max_order + 1, :] @ vt                    # rows 0..K of G⁻¹Xᵀ: (c, K+1, W)
+        scale = fact[None, :] / half[:, None] ** np.arange(max_order + 1)[None, :]  # (c, K+1)
+        weights = coef * scale[:, :, None]                         # (c, K+1, W)
+        cov = ginv[:, : max_order + 1, : max_order + 1] * scale[:, :, None] * scale[:, None, :]
+        yield s, e, idx, weights, cov
 
 
-def local_poly_apply(x, starts, weights):
-    """Apply :func:`local_poly_design` weights to a signal: shape ``(max_order + 1, len(x))``."""
-    window = weights.shape[2]
-    idx = starts[:, None] + np.arange(window)[None, :]
-    xw = x[idx]
-    return np.einsum("kiw,iw->ki", weights, xw)
+def local_poly_jets(t, signals, orders, window, degree, chunk=2048):
+    """Jets of several signals on an arbitrary grid by local polynomial fits, and the per-sample
+    unit-noise covariance ``(n, K+1, K+1)`` of the estimates (``K`` the highest order)."""
+    names = sorted(orders)
+    top = max(orders[x] for x in names)
+    n = len(t)
+    out = {(x, k): np.empty(n) for x in names for k in range(orders[x] + 1)}
+    cov = np.empty((n, top + 1, top + 1))
+    for s, e, idx, weights, c in _local_fits(t, window, degree, top, chunk):
+        cov[s:e] = c
+        for x in names:
+            est = (weights[:, : orders[x] + 1, :] @ signals[x][idx][:, :, None])[:, :, 0]  # (c, k+1)
+            for k in range(orders[x] + 1):
+                out[(x, k)][s:e] = est[:, k]
+    return out, cov
 
 
 def jump_mask(t, jump_times, radius):
@@ -176,7 +191,7 @@ def savgol_jets(t, signals, orders, window, degree):
     """Jets ``(name, k) -> array`` of every signal in ``orders`` by local polynomial fits.
 
     Uniform grids use :func:`savgol_uniform`; other grids share one
-    :func:`local_poly_design` between all signals.
+    :func:`local_poly_jets` pass between all signals.
     """
     out = {}
     names = sorted(orders)
@@ -190,12 +205,8 @@ def savgol_jets(t, signals, orders, window, degree):
             for k in range(orders[name] + 1):
                 out[(name, k)] = d[k]
         return out
-    starts, weights = local_poly_design(t, window, degree, top)
-    for name in names:
-        d = local_poly_apply(signals[name], starts, weights[: orders[name] + 1])
-        for k in range(orders[name] + 1):
-            out[(name, k)] = d[k]
-    return out
+    jets, _ = local_poly_jets(t, signals, orders, window, degree)
+    return jets
 
 
 def savgol_valid(t, jump_times, window):
@@ -203,3 +214,77 @@ def savgol_valid(t, jump_times, window):
     m = window // 2
     radius = (m + 1) * float(np.max(np.diff(t)))
     return ~(jump_mask(t, jump_times, radius) | edge_mask(len(t), m))
+
+
+def noise_sigma(x, t=None):
+    """Robust white-noise standard deviation of a sampled smooth signal.
+
+    Uniform grid (or ``t`` None): from third differences, which cancel
+    quadratics (MAD; the variance of a 3rd difference is 20 σ²). Non-uniform
+    grid: from the residual at the middle of a least-squares quadratic through
+    each 5 consecutive samples in their true abscissae, divided by its standard
+    deviation factor ``sqrt(1 - H_cc)`` (``H`` the hat matrix), then MAD.
+    """
+    x = np.asarray(x, dtype=float)
+    if len(x) < 5:
+        return 0.0
+    mad = 1.482602218505602
+    if t is None or is_uniform(np.asarray(t, dtype=float)):
+        d = np.diff(x, 3)
+        return float(mad * np.median(np.abs(d - np.median(d))) / np.sqrt(20.0))
+    t = np.asarray(t, dtype=float)
+    idx = np.arange(len(x) - 4)[:, None] + np.arange(5)[None, :]
+    tw = t[idx]
+    u = (tw - tw[:, 2:3]) / (0.5 * (tw[:, 4:5] - tw[:, 0:1]))
+    vt = np.stack([np.ones_like(u), u, u * u], axis=1)            # (c, 3, 5)
+    ginv = np.linalg.inv(vt @ np.transpose(vt, (0, 2, 1)))
+    hat = vt[:, :, 2:3].transpose(0, 2, 1) @ ginv @ vt      # centre row of H = v_cᵀ G⁻¹ Vᵀ: (c, 1, 5)
+    hat = hat[:, 0, :]
+    e = x[idx[:, 2]] - np.sum(hat * x[idx], axis=1)
+    e = e / np.sqrt(np.maximum(1.0 - hat[:, 2], 1e-12))
+    return float(mad * np.median(np.abs(e - np.median(e))))
+
+
+def savgol_unit_covariance(t, window, degree, max_order):
+    """Covariance of the centre estimates ``x, x', …`` for unit white noise: ``M[k, l] = Σ_j w_k[j] w_l[j]``.
+
+    Shape ``(max_order + 1, max_order + 1)`` on a uniform grid, ``(n, max_order + 1, max_order + 1)`` otherwise.
+    """
+    if is_uniform(t):
+        h = (t[-1] - t[0]) / (len(t) - 1)
+        m = window // 2
+        u = np.arange(-m, m + 1, dtype=float)
+        pinv = np.linalg.pinv(u[:, None] ** np.arange(degree + 1)[None, :])
+        w = np.array([_derivative_weights(pinv, degree, k, 0.0) / h ** k for k in range(max_order + 1)])
+        return w @ w.T
+    _, cov = local_poly_jets(t, {"x": np.zeros(len(t))}, {"x": max_order}, window, degree)
+    return cov
+
+
+def residual_scale(partials, sigmas, covariances):
+    """First-order noise standard deviation of a residual: ``sqrt(Σ_x σ_x² g_xᵀ M_x g_x)``.
+
+    ``partials`` maps ``(signal, order)`` to the residual's partial derivative
+    (an array) with respect to that jet, ``sigmas`` a signal to its noise
+    standard deviation, ``covariances`` a signal to its unit-noise estimate
+    covariance (from :func:`savgol_unit_covariance`). Noise of different
+    signals is taken as independent.
+    """
+    s2 = 0.0
+    for name in sorted({j[0] for j in partials}):
+        ks = sorted(k for (n, k) in partials if n == name)
+        cov = covariances[name]
+        var = sigmas[name] ** 2
+        for a in ks:
+            for b in ks:
+                s2 = s2 + var * partials[(name, a)] * partials[(name, b)] * cov[..., a, b]
+    return np.sqrt(s2) * np.ones(1)
+
+
+def normalise(r, scale, valid, floor_ratio=1e-3):
+    """``r / max(scale, floor)``; ``floor`` is ``floor_ratio`` times the median valid scale (1 if that is 0)."""
+    scale = np.broadcast_to(scale, r.shape)
+    ok = valid & np.isfinite(scale)
+    med = float(np.median(scale[ok])) if np.any(ok) else 0.0
+    floor = floor_ratio * med if med > 0 else 1.0
+    return r / np.maximum(np.where(np.isfinite(scale), scale, floor), floor)

@@ -123,5 +123,5 @@ def diagnose(generator: ResidualGenerator, data: Any, calibration: Calibration, 
 
 def normalised(report: FdiReport, name: str) -> np.ndarray:
     """``|r| / threshold`` of one ARR (NaN where masked), for plots."""
-    r = np.abs(report.residuals.values[name]) / report.alarms[name].threshold
+    r = np.abs(report.residuals.statistic(name)) / report.alarms[name].threshold
     return np.where(report.residuals.valid[name], r, np.nan)

@@ -25,7 +25,7 @@ from ..ast import ArrBundle
 from ..errors import DataError, FormatError
 from . import kernels as K
 from .differentiators import Differentiator, make_differentiator
-from .evaluate import BLOCK, CompiledArr
+from .evaluate import BLOCK, CompiledArr, partial
 
 
 @dataclass
@@ -55,10 +55,22 @@ class Residuals:
     jump_times: list[float] = field(default_factory=list)
     jump_source: str = "none"
     differentiator: dict[str, Any] = field(default_factory=dict)
+    scale: dict[str, np.ndarray] | None = None
+    noise: dict[str, float] | None = None
 
     @property
     def names(self) -> list[str]:
         return list(self.values)
+
+    @property
+    def normalised(self) -> bool:
+        return self.scale is not None
+
+    def statistic(self, name: str) -> np.ndarray:
+        """What thresholds apply to: ``r / σ_r`` when normalised, else the raw residual ``r``."""
+        if self.scale is None:
+            return self.values[name]
+        return K.normalise(self.values[name], self.scale[name], self.valid[name])
 
     def masked_fraction(self, name: str) -> float:
         return float(1.0 - np.mean(self.valid[name]))
@@ -88,7 +100,10 @@ def _columns(data: Any) -> tuple[np.ndarray, dict[str, np.ndarray], list[float] 
     if isinstance(data, Mapping):
         if "t" not in data:
             raise DataError("no time column 't'", fix="pass a mapping with a 't' array and one array per signal")
-        cols = {k: v for k, v in data.items() if k not in ("t", "jump_times")}
+        if isinstance(data.get("signals"), Mapping):  # unambiguous form: any signal name allowed
+            cols = dict(data["signals"])
+        else:  # flat form: 't' and 'jump_times' are reserved keys
+            cols = {k: v for k, v in data.items() if k not in ("t", "jump_times")}
         jumps = data.get("jump_times")
         return np.asarray(data["t"], dtype=float), cols, (list(jumps) if jumps is not None else None), None
     t = getattr(data, "t", None)
@@ -123,6 +138,14 @@ class ResidualGenerator:
         ``savgol`` (default), ``spline``, or an instance.
     block : int
         Samples per evaluation block.
+    normalise : bool
+        Divide each residual by its first-order noise standard deviation
+        ``σ_r(t) = sqrt(Σ_x σ_x² gᵀ M g)`` (``g`` the residual's gradient with
+        respect to the jets of signal ``x``, ``M`` the covariance of the jet
+        estimates under unit white noise, ``σ_x`` the noise level estimated
+        from the samples), so that one threshold fits every operating point.
+        Needs a differentiator that knows its noise covariance (savgol);
+        ignored otherwise.
 
     Raises
     ------
@@ -132,7 +155,7 @@ class ResidualGenerator:
 
     def __init__(self, bundle: ArrBundle, parameters: Mapping[str, float] | None = None, *,
                  arrs: Sequence[str] | None = None, differentiator: str | Differentiator | None = None,
-                 block: int = BLOCK):
+                 block: int = BLOCK, normalise: bool = True):
         self.bundle = bundle
         names = [a.name for a in bundle.arrs]
         if not names:
@@ -149,14 +172,35 @@ class ResidualGenerator:
         self.parameters = parameter_values(bundle, parameters)
         self.compiled = {a.name: CompiledArr(a.name, a.expr, self.parameters, bundle.constants, block=block)
                          for a in self.arrs}
+        self.partials: dict[str, dict[tuple[str, int], CompiledArr]] = {}
+        for a in self.arrs:
+            parts = {}
+            for jet in self.compiled[a.name].jets:
+                d = partial(a.expr, jet)
+                if d is not None:
+                    parts[jet] = CompiledArr(f"{a.name}/d{jet[0]}_{jet[1]}", d, self.parameters, bundle.constants,
+                                             block=block)
+            self.partials[a.name] = parts
         self.differentiator = make_differentiator(differentiator)
-        orders: dict[str, int] = {}
-        for c in self.compiled.values():
-            for name, d in c.jets:
-                orders[name] = max(orders.get(name, 0), d)
-        self.orders = dict(sorted(orders.items()))
+        self.normalise = bool(normalise)
+        self.orders = _orders(self.compiled.values())
         self.differentiator.check_orders(self.orders)
+        # ARRs needing different estimator settings (e.g. the Savitzky-Golay degree follows each ARR's own
+        # highest order) get their jets from their own configured differentiator; groups share one pass.
+        groups: dict[str, tuple[Differentiator, list[str]]] = {}
+        for a in self.arrs:
+            d = self.differentiator.for_orders(_orders([self.compiled[a.name]]))
+            key = repr(sorted(d.describe().items()))
+            groups.setdefault(key, (d, []))[1].append(a.name)
+        self.groups = [(d, names_, _orders(self.compiled[n] for n in names_)) for d, names_ in groups.values()]
         self.inputs = [s for s in bundle.signal_names("input")]
+
+    def group_of(self, name: str) -> tuple[Differentiator, list[str], dict[str, int]]:
+        """(differentiator, ARR names, signal orders) of the group that evaluates ARR ``name``."""
+        for g in self.groups:
+            if name in g[1]:
+                return g
+        raise FormatError(f"no ARR named {name!r} in this generator", fix=f"use one of {', '.join(self.names)}")
 
     @property
     def names(self) -> list[str]:
@@ -182,13 +226,25 @@ class ResidualGenerator:
             cols[name] = x
         return t, cols, jumps, path
 
-    def jets(self, data: Any) -> dict[tuple[str, int], np.ndarray]:
-        """The estimated jets the ARRs need (useful for plots and for the export check)."""
+    def jets(self, data: Any, arr: str | None = None) -> dict[tuple[str, int], np.ndarray]:
+        """The estimated jets one ARR needs (``arr``; may be omitted when all ARRs share one estimator)."""
         t, cols, jumps, _ = self._read(data)
-        return self.differentiator.jets(t, cols, self.orders, jumps or [])
+        if arr is None:
+            if len(self.groups) > 1:
+                raise FormatError("the ARRs use differently configured estimators", where="jets",
+                                  fix="name the ARR: jets(data, arr=NAME)")
+            diff, _names, orders = self.groups[0]
+        else:
+            diff, _names, orders = self.group_of(arr)
+        return diff.jets(t, cols, orders, jumps or [])
 
     def evaluate(self, data: Any, *, jump_times: Iterable[float] | None = None) -> Residuals:
-        """Residuals of the chosen ARRs on ``data`` (a DataSet or a dict with ``t`` and columns).
+        """Residuals of the chosen ARRs on ``data``.
+
+        ``data`` is a :class:`~rpinn.elimination.data.DataSet`, a mapping
+        ``{"t": times, "signals": {name: array}, "jump_times": [...]}`` (any
+        signal name), or a flat mapping ``{"t": times, name: array, …}`` in
+        which ``t`` and ``jump_times`` are reserved.
 
         ``jump_times`` overrides the data's jump times; when neither is known
         the input columns are scanned for steps (:func:`kernels.detect_jumps`).
@@ -203,19 +259,51 @@ class ResidualGenerator:
             jumps, source = found, f"detected in {', '.join(self.inputs)}"
         else:
             jumps, source = [], "none"
-        try:
-            jets = self.differentiator.jets(t, cols, self.orders, jumps)
-        except DataError as exc:
-            raise exc.with_file(path) if path else exc
-        base = self.differentiator.valid(t, jumps, self.orders)
-        values, valid = {}, {}
-        for name, comp in self.compiled.items():
-            with np.errstate(all="ignore"):
-                r = comp(jets)
-            values[name] = r
-            valid[name] = base & np.isfinite(r)
+        values, valid, scale_all, noise = {}, {}, {}, None
+        for diff, names, orders in self.groups:
+            try:
+                jets = diff.jets(t, cols, orders, jumps)
+            except DataError as exc:
+                raise exc.with_file(path) if path else exc
+            base = diff.valid(t, jumps, orders)
+            for name in names:
+                with np.errstate(all="ignore"):
+                    r = self.compiled[name](jets, n=len(t))
+                values[name] = r
+                valid[name] = base & np.isfinite(r)
+            cov = diff.unit_covariance(t, orders) if self.normalise else None
+            if cov is None:
+                scale_all = None
+                continue
+            if noise is None:
+                noise = {x: K.noise_sigma(cols[x], t) for x in self.orders}
+            covs = {x: cov for x in orders}
+            for name in names:
+                with np.errstate(all="ignore"):
+                    g = {j: p(jets, n=len(t)) for j, p in self.partials[name].items()}
+                    if scale_all is not None:
+                        scale_all[name] = K.residual_scale(g, noise, covs) if g else np.zeros(len(t))
+        values = {n: values[n] for n in self.names}
+        valid = {n: valid[n] for n in self.names}
+        desc = self.groups[0][0].resolved(len(t), self.groups[0][2])
+        if len(self.groups) > 1:
+            per = {n: d.resolved(len(t), o) for d, names, o in self.groups for n in names}
+            for key in desc:
+                vals = {n: per[n].get(key) for n in self.names}
+                if len(set(map(repr, vals.values()))) > 1:
+                    desc[key] = vals
         return Residuals(t=t, values=values, valid=valid, jump_times=jumps, jump_source=source,
-                         differentiator=self.differentiator.resolved(len(t), self.orders))
+                         differentiator=desc, scale=scale_all if scale_all else None,
+                         noise=noise if scale_all else None)
+
+
+def _orders(compiled: Iterable[CompiledArr]) -> dict[str, int]:
+    """Highest order of each signal over some compiled ARRs."""
+    orders: dict[str, int] = {}
+    for c in compiled:
+        for name, d in c.jets:
+            orders[name] = max(orders.get(name, 0), d)
+    return dict(sorted(orders.items()))
 
 
 def parameters_from_result(source: str | Mapping[str, Any]) -> dict[str, float]:

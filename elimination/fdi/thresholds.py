@@ -3,16 +3,18 @@
 Rule (documented in ``docs/fdi.md``): for each ARR ``j``, on the valid
 (unmasked) samples of a fault-free record,
 
-    threshold_j = margin · Q_q(|r_j|)
+    threshold_j = margin · Q_q(|z_j|)
 
+where ``z_j`` is the residual divided by its first-order noise standard
+deviation (``r_j / σ_j(t)``, see :class:`~rpinn.elimination.fdi.residuals.ResidualGenerator`)
+or the raw residual ``r_j`` when normalisation is off,
 with ``Q_q`` the empirical ``q``-quantile (default ``q = 0.999``, margin 2).
 The quantile ignores the few largest nominal values (a single outlier does
 not inflate the threshold) and the margin covers what one nominal record does
 not show (another noise realisation, slightly different operating points).
-An ARR *alarms* when ``|r_j| > threshold_j`` holds for ``persistence``
+An ARR *alarms* when ``|z_j| > threshold_j`` holds for ``persistence``
 consecutive valid samples (default 1); its first alarm time is the sample
-completing that run. The normalised residual ``|r_j| / threshold_j`` is what
-the plots show (1 is the threshold).
+completing that run. Plots show ``|z_j| / threshold_j`` (1 is the threshold).
 """
 from __future__ import annotations
 
@@ -51,14 +53,16 @@ class Calibration:
     margin: float = MARGIN
     persistence: int = PERSISTENCE
     source: str = ""
+    normalised: bool = False
 
     def rule(self) -> str:
-        return (f"threshold = {self.margin:g} x {self.quantile:g}-quantile of |r| on fault-free data"
+        stat = "|r / sigma_r|" if self.normalised else "|r|"
+        return (f"threshold = {self.margin:g} x {self.quantile:g}-quantile of {stat} on fault-free data"
                 f"{'' if self.persistence <= 1 else f'; alarm after {self.persistence} samples in a row'}")
 
     def to_dict(self) -> dict[str, Any]:
         return {"quantile": self.quantile, "margin": self.margin, "persistence": self.persistence,
-                "source": self.source, "rule": self.rule(),
+                "source": self.source, "normalised": self.normalised, "rule": self.rule(),
                 "thresholds": {k: asdict(v) for k, v in self.thresholds.items()}}
 
     @classmethod
@@ -66,7 +70,8 @@ class Calibration:
         try:
             th = {k: Threshold(**v) for k, v in d["thresholds"].items()}
             return cls(thresholds=th, quantile=float(d["quantile"]), margin=float(d["margin"]),
-                       persistence=int(d["persistence"]), source=str(d.get("source", "")))
+                       persistence=int(d["persistence"]), source=str(d.get("source", "")),
+                       normalised=bool(d.get("normalised", False)))
         except (KeyError, TypeError, ValueError) as exc:
             raise FormatError(f"bad calibration record ({exc})", fix="write it with Calibration.to_dict()") from None
 
@@ -105,7 +110,7 @@ def calibrate(nominal: Residuals, *, quantile: float = QUANTILE, margin: float =
         sel = (nominal.t >= window[0]) & (nominal.t <= window[1])
     out = {}
     for name in nominal.names:
-        r = np.abs(nominal.values[name][nominal.valid[name] & sel])
+        r = np.abs(nominal.statistic(name)[nominal.valid[name] & sel])
         if len(r) < min_samples:
             raise DataError(f"only {len(r)} usable fault-free samples for {name} (need {min_samples})",
                             where="calibration", fix="calibrate on a longer fault-free record, or mask less "
@@ -117,7 +122,7 @@ def calibrate(nominal: Residuals, *, quantile: float = QUANTILE, margin: float =
             thr = float(np.finfo(float).eps) * max(1.0, float(np.max(r)))
         out[name] = Threshold(arr=name, threshold=thr, quantile_value=q, scale=scale, n_samples=int(len(r)))
     return Calibration(thresholds=out, quantile=quantile, margin=margin, persistence=int(persistence),
-                       source=source)
+                       source=source, normalised=nominal.normalised)
 
 
 @dataclass(frozen=True)
@@ -141,6 +146,9 @@ def detect(residuals: Residuals, calibration: Calibration, *, after: float | Non
 
     ``after`` ignores samples before that time (e.g. the calibration window).
     """
+    if residuals.normalised != calibration.normalised:
+        raise DataError("the calibration and the residuals differ in normalisation", where="calibration",
+                        fix="calibrate and evaluate with the same ResidualGenerator settings")
     out = {}
     sel = np.ones(len(residuals.t), dtype=bool) if after is None else residuals.t > after
     for name in residuals.names:
@@ -148,7 +156,7 @@ def detect(residuals: Residuals, calibration: Calibration, *, after: float | Non
             raise DataError(f"no threshold for {name}", where="calibration",
                             fix="calibrate with the same ARRs as you evaluate")
         thr = calibration.thresholds[name].threshold
-        r, valid = residuals.values[name], residuals.valid[name] & sel
+        r, valid = residuals.statistic(name), residuals.valid[name] & sel
         first = K.first_alarm(residuals.t, r, valid, thr, calibration.persistence)
         peak = float(np.max(np.abs(r[valid])) / thr) if np.any(valid) else 0.0
         out[name] = Alarm(arr=name, alarm=first is not None, first_alarm=first, threshold=thr,

@@ -30,25 +30,46 @@ def _vanishing_values(ring: Ring, factors: list, model: Model) -> list[list[bool
     from ..check import ZERO, _relative, sample_jets
     from ..jets import jets_in
 
-    exprs = [ring.to_sympy(f) for f in factors]
-    orders: dict[str, int] = {}
-    for e in exprs:
-        for n, k in jets_in(e, frozenset(model.signals)).items():
-            orders[n] = max(orders.get(n, 0), k)
+    used = sorted(set().union(*(ring.support(f) for f in factors)))
+    probe = sp.Add(*(ring.symbols[i] for i in used))
+    orders = jets_in(probe, frozenset(model.signals))
     try:
         points = [sample_jets(model, orders, s) for s in _SEEDS]
     except EliminationError:
         return None
+    if all(isinstance(v, sp.Rational) for vals in points for v in vals.values()):
+        # exact: evaluate on FLINT over Q
+        qctx = flint.fmpq_mpoly_ctx.get(tuple(f"v{i}" for i in range(ring.nvars)), "lex")
+        table = []
+        for f in factors:
+            q = qctx.from_dict(f.to_dict())
+            row = []
+            for vals in points:
+                args = [flint.fmpq(int(v.p), int(v.q)) for v in
+                        (sp.Rational(vals.get(s, 0)) for s in ring.symbols)]
+                row.append(q(*args) == 0)
+            table.append(row)
+        return table
+    exprs = [ring.to_sympy(f) for f in factors]
     return [[_relative(sp.Add.make_args(e), vals) <= ZERO for vals in points] for e in exprs]
 
 
+#: eliminants longer than this are factored in a child process under the clock
+_LONG = 2000
+
+
 def essential_part(ring: Ring, poly: flint.fmpz_mpoly, signal_vars: set[int], model: Model,
-                   where: str) -> flint.fmpz_mpoly:
+                   where: str, clock=None) -> flint.fmpz_mpoly:
     """The relation inside an eliminant ``poly`` (see module docstring)."""
     if poly.is_zero():
         raise EliminationError("the eliminant is identically zero", where=where,
                                fix="the equations are dependent; check the MSO")
-    _c, facs = poly.factor()
+    if clock is not None and len(poly) > _LONG:
+        from ._system import bounded
+        facs = [(f, 1) for f in bounded(lambda: [f for f, _e in poly.factor()[1]], clock, "factorisation",
+                                        ring.ctx)]
+    else:
+        facs = poly.factor()[1]
     keep = [primitive(f) for f, _e in facs if ring.support(f) & signal_vars]
     if not keep:
         raise EliminationError("the eliminant involves no signal: the equations force a relation among "

@@ -78,7 +78,7 @@ class Ring:
         return int(poly.degrees()[self.index[symbol]])
 
     def leading_monomial(self, poly: flint.fmpz_mpoly) -> tuple[int, ...]:
-        return tuple(int(e) for e in poly.monoms()[0])
+        return tuple(int(e) for e in poly.monomial(0))
 
     def coefficient_in(self, poly: flint.fmpz_mpoly, symbol: sp.Symbol, k: int) -> flint.fmpz_mpoly:
         """Coefficient of ``symbol**k`` (a polynomial in the other variables)."""
@@ -106,3 +106,25 @@ def free_of(ring: Ring, poly: flint.fmpz_mpoly, indices: Iterable[int]) -> bool:
     """True when none of the variables ``indices`` occurs in ``poly``."""
     degs = poly.degrees()
     return all(int(degs[i]) == 0 for i in indices)
+
+
+def to_canonical(ring: Ring, poly: flint.fmpz_mpoly, signals) -> sp.Expr:
+    """:func:`rpinn.elimination.canonical.canonical` of ``poly``, computed on FLINT.
+
+    Valid for a polynomial without a factor free of signal jets (an essential
+    part): then the content with respect to the jets is an integer, and the
+    canonical form is the integer-primitive polynomial whose leading
+    coefficient is positive in lex order of ``canonical.ordered_symbols``.
+    """
+    from ..canonical import ordered_symbols
+
+    expr_syms = [ring.symbols[i] for i in sorted(ring.support(poly))]
+    probe = sp.Add(*expr_syms) if expr_syms else sp.Integer(0)
+    order = ordered_symbols(probe, frozenset(signals))
+    target = Ring(order)
+    pos = [ring.index[s] for s in order]
+    d = {}
+    for monom, c in zip(poly.monoms(), poly.coeffs()):
+        d[tuple(int(monom[i]) for i in pos)] = c
+    q = primitive(target.ctx.from_dict(d)) if d else target.ctx.from_dict({})
+    return target.to_sympy(q)

@@ -17,10 +17,15 @@ for the remaining seconds when running in the main thread of a POSIX process;
 the handler raises :class:`BudgetExceededError` inside the sympy call. FLINT
 calls run in C and are not interruptible, so the methods split their work
 into many short FLINT calls (one resultant, one S-polynomial reduction) and
-poll the clock between them. Outside the main thread only the polling applies.
+poll the clock between them; a call that may be long (a resultant whose
+Sylvester expansion is large) runs in a forked child process through
+:func:`bounded`, which is killed when the budget runs out. Outside the main
+thread only the polling applies.
 """
 from __future__ import annotations
 
+import multiprocessing
+import os
 import signal
 import threading
 from contextlib import contextmanager
@@ -143,16 +148,67 @@ def time_limit(clock: Clock, stage: str):
 
 
 def relation_size(expr: sp.Expr, model: Model) -> tuple:
-    """Sort key: lowest total signal order, then fewest terms, then text."""
+    """Sort key: lowest total signal order, then highest order, then fewest terms."""
     orders = jets_in(expr, frozenset(model.known_signals))
-    return (sum(orders.values()), max(orders.values(), default=0), len(sp.Add.make_args(expr)), sp.srepr(expr))
+    return (sum(orders.values()), max(orders.values(), default=0), len(sp.Add.make_args(expr)))
 
 
 def sort_relations(exprs: list[sp.Expr], model: Model) -> list[sp.Expr]:
-    """Distinct relations, smallest first (deterministic)."""
+    """Distinct relations, smallest first (deterministic: ties keep the input order)."""
+    if len(exprs) <= 1:
+        return list(exprs)
     seen, out = set(), []
     for e in sorted(exprs, key=lambda x: relation_size(x, model)):
         if e not in seen:
             seen.add(e)
             out.append(e)
     return out
+
+
+def _budget_error(clock: Clock, stage: str) -> BudgetExceededError:
+    return BudgetExceededError(f"time budget of {clock.budget.seconds:g} s exceeded during {stage}",
+                               where=clock.what, fix="raise it with --budget-seconds, or try another --method")
+
+
+def bounded(fn, clock: Clock, stage: str, ctx):
+    """``fn()`` (returning a list of FLINT polynomials of context ``ctx``) within the clock's remaining time.
+
+    Runs in a forked child process so that an uninterruptible C call can be
+    abandoned (the child is killed) when the seconds budget runs out. Where
+    ``fork`` is unavailable, ``fn()`` runs inline and the clock is checked
+    after it.
+    """
+    clock.check(stage)
+    if not hasattr(os, "fork") or threading.current_thread() is not threading.main_thread():
+        out = fn()
+        clock.check(stage)
+        return out
+    mp = multiprocessing.get_context("fork")
+    recv, send = mp.Pipe(duplex=False)
+
+    def child():
+        try:
+            send.send(("ok", [[(tuple(int(e) for e in m), int(c)) for m, c in zip(poly.monoms(), poly.coeffs())]
+                              for poly in fn()]))
+        except BaseException as exc:  # pragma: no cover - reported to the parent
+            send.send(("error", repr(exc)))
+        finally:
+            send.close()
+
+    proc = mp.Process(target=child, daemon=True)
+    proc.start()
+    send.close()
+    try:
+        remaining = clock.budget.seconds - clock.elapsed()
+        if not recv.poll(max(remaining, 0.0)):
+            raise _budget_error(clock, stage)
+        status, payload = recv.recv()
+    finally:
+        if proc.is_alive():
+            proc.kill()
+        proc.join()
+        recv.close()
+    if status != "ok":
+        raise EliminationError(f"{stage} failed: {payload}", where=clock.what,
+                               fix="this is a bug in rpinn or FLINT; please report it")
+    return [ctx.from_dict(dict(terms)) for terms in payload]

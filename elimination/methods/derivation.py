@@ -37,11 +37,10 @@ from __future__ import annotations
 import networkx as nx
 import sympy as sp
 
-from ..canonical import canonical
 from ..errors import BudgetExceededError, EliminationError
 from ._factors import essential_part
-from ._ring import Ring, free_of, primitive
-from ._system import prolonged_system, sort_relations
+from ._ring import Ring, free_of, primitive, to_canonical
+from ._system import bounded, prolonged_system, sort_relations
 from .base import Budget, Clock, EliminationMethod, EliminationProblem, register
 
 
@@ -94,6 +93,32 @@ class Derivation(EliminationMethod):
     name = "derivation"
     whole_model = False
 
+    @staticmethod
+    def _choose(ring: Ring, polys: list, alive: set[int], todo: list, rank: dict, jet_idx: set[int]):
+        """Next unknown jet and its pivot equation.
+
+        Preference: a pivot linear in the unknown with a leading coefficient free
+        of jets (plain substitution, no spurious factor); then any linear pivot;
+        only then a non-linear one (lowest degree). Ties: the causal order of
+        the matching, then the fewest equations touched, then the shortest pivot.
+        """
+        best, best_key = (todo[0], None), None
+        for x in todo:
+            occ = [j for j in sorted(alive) if ring.degree(polys[j], x) > 0]
+            if not occ:
+                return x, None
+            for j in occ:
+                d = ring.degree(polys[j], x)
+                if d == 1:
+                    lc = ring.coefficient_in(polys[j], x, 1)
+                    klass = 0 if free_of(ring, lc, jet_idx) else 1
+                else:
+                    klass = 2
+                key = (klass, d, rank.get((j, x.name), len(rank)), len(occ), len(polys[j]), j, x.name)
+                if best_key is None or key < best_key:
+                    best, best_key = (x, j), key
+        return best
+
     def eliminate(self, problem: EliminationProblem, budget: Budget = Budget()) -> list[sp.Expr]:
         clock = Clock(budget, f"{self.name} on {problem.name}")
         model = problem.model
@@ -105,20 +130,30 @@ class Derivation(EliminationMethod):
         unknown_idx = {ring.index[u] for u in unknowns}
         signal_idx = {ring.index[s] for s in system.known_jets}
         alive = set(range(len(polys)))
-        for i, x in causal_matching(ring, polys, unknowns, where):
-            clock.check(f"elimination of {x.name}")
-            pivot = i
-            if ring.degree(polys[i], x) <= 0:  # x vanished from its equation: take the simplest other one
-                cands = [j for j in sorted(alive) if ring.degree(polys[j], x) > 0]
-                if not cands:
-                    continue
-                pivot = min(cands, key=lambda j: (ring.degree(polys[j], x), len(polys[j])))
+        rank = {(i, x.name): r for r, (i, x) in enumerate(causal_matching(ring, polys, unknowns, where))}
+        todo = list(unknowns)
+        while todo:
+            clock.check("elimination")
+            x, pivot = self._choose(ring, polys, alive, todo, rank, unknown_idx | signal_idx)
+            todo.remove(x)
+            if pivot is None:  # x occurs nowhere any more
+                continue
             p = polys[pivot]
             alive.discard(pivot)
+            dp = ring.degree(p, x)
             for j in sorted(alive):
-                if ring.degree(polys[j], x) > 0:
+                dq = ring.degree(polys[j], x)
+                if dq > 0:
                     clock.check(f"elimination of {x.name}")
-                    q = primitive(polys[j].resultant(p, ring.name(x)))
+                    # a FLINT resultant cannot be interrupted: one whose Sylvester expansion
+                    # (products before merging) is large runs in a child process under the clock
+                    estimate = len(p) ** dq * len(polys[j]) ** dp
+                    if estimate > budget.max_terms:
+                        qj, var = polys[j], ring.name(x)
+                        q = primitive(bounded(lambda: [qj.resultant(p, var)], clock, f"elimination of {x.name}",
+                                              ring.ctx)[0])
+                    else:
+                        q = primitive(polys[j].resultant(p, ring.name(x)))
                     if len(q) > budget.max_terms:
                         raise BudgetExceededError(
                             f"expression size budget exceeded: {len(q)} terms > {budget.max_terms} "
@@ -134,8 +169,8 @@ class Derivation(EliminationMethod):
                 raise EliminationError("an unknown survived elimination", where=where,
                                        fix="this is a bug in rpinn; please report it")
             clock.check("factorisation")
-            rel = essential_part(ring, q, signal_idx, model, where)
-            out.append(canonical(ring.to_sympy(rel), model.signals))
+            rel = essential_part(ring, q, signal_idx, model, where, clock)
+            out.append(to_canonical(ring, rel, model.signals))
         if not out:
             raise EliminationError("no relation left after elimination (the equations are dependent)",
                                    where=where, fix="check the MSO; try --method groebner")

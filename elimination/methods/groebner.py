@@ -35,61 +35,68 @@ References
 """
 from __future__ import annotations
 
+import heapq
 from typing import ClassVar
 
 import flint
 import sympy as sp
 
-from ..canonical import canonical
 from ..errors import BudgetExceededError, EliminationError
 from ..jets import split
 from ._factors import essential_part
-from ._ring import Ring, free_of, primitive
+from ._ring import Ring, free_of, primitive, to_canonical
 from ._system import ProlongedSystem, prolonged_system, sort_relations, time_limit, uniform_system
 from .base import Budget, Clock, EliminationMethod, EliminationProblem, register
 
 
 def _divides(a: tuple, b: tuple) -> bool:
-    return all(x <= y for x, y in zip(a, b))
+    return all(map(int.__le__, a, b))
 
 
 def _lcm(a: tuple, b: tuple) -> tuple:
-    return tuple(max(x, y) for x, y in zip(a, b))
+    return tuple(map(max, a, b))
 
 
 def _disjoint(a: tuple, b: tuple) -> bool:
-    return all(x == 0 or y == 0 for x, y in zip(a, b))
+    return not any(map(min, a, b))
 
 
 def buchberger(ring: Ring, polys: list, clock: Clock, budget: Budget, where: str,
                stop=None) -> list:
-    """Reduced Gröbner basis of ``polys`` in ``ring``'s lex order.
+    """Gröbner basis of ``polys`` in ``ring``'s lex order (Becker–Weispfenning GRÖBNERNEW2).
 
-    ``stop(h)``: optional early exit, called with each new basis element.
+    Pairs are selected by the normal strategy (smallest total degree of the
+    lcm, then lex). ``stop(h)``: optional early exit, called with each new
+    basis element; without it the basis is completed and inter-reduced
+    (reduced Gröbner basis).
     """
     store: list = []   # every polynomial ever added
     lm: list[tuple] = []
     active: list[int] = []
-    pairs: set[tuple[int, int]] = set()
+    pairs: dict[tuple[int, int], tuple] = {}   # (i, j) -> lcm of leading monomials
+    heap: list = []
 
     def update(t: int):
         nonlocal active, pairs
         h = lm[t]
-        C = [(g, t) for g in active]
+        lcm_h = {g: _lcm(h, lm[g]) for g in active}
+        C = list(active)
         D = []
         while C:
-            g1, _ = C.pop(0)
-            l1 = _lcm(h, lm[g1])
-            if _disjoint(h, lm[g1]) or not any(
-                    _divides(_lcm(h, lm[g2]), l1) for g2, _ in C + D):
-                D.append((g1, t))
-        E = {(g, t) for g, _ in D if not _disjoint(h, lm[g])}
-        keep = set()
-        for (g1, g2) in pairs:
-            l12 = _lcm(lm[g1], lm[g2])
-            if not _divides(h, l12) or _lcm(lm[g1], h) == l12 or _lcm(lm[g2], h) == l12:
-                keep.add((g1, g2))
-        pairs = keep | E
+            g1 = C.pop(0)
+            l1 = lcm_h[g1]
+            if _disjoint(h, lm[g1]) or not any(_divides(lcm_h[g2], l1) for g2 in C + D):
+                D.append(g1)
+        E = {(g, t): lcm_h[g] for g in D if not _disjoint(h, lm[g])}
+        keep = {}
+        for (g1, g2), l12 in pairs.items():
+            if not _divides(h, l12) or lcm_h.get(g1, _lcm(lm[g1], h)) == l12 \
+                    or lcm_h.get(g2, _lcm(lm[g2], h)) == l12:
+                keep[(g1, g2)] = l12
+        keep.update(E)
+        pairs = keep
+        for ij, l in E.items():
+            heapq.heappush(heap, (sum(l), l, ij))
         active = [g for g in active if not _divides(h, lm[g])] + [t]
 
     def add(p):
@@ -101,10 +108,15 @@ def buchberger(ring: Ring, polys: list, clock: Clock, budget: Budget, where: str
         r = p.reduction_primitive_part(flint.fmpz_mpoly_vec([store[g] for g in active], ring.ctx)) if active else p
         if not r.is_zero():
             add(primitive(r))
+            if stop is not None and stop(store[-1]):
+                pairs = {}
+                break
     while pairs:
         clock.check("Gröbner basis")
-        i, j = min(pairs, key=lambda ij: (sum(_lcm(lm[ij[0]], lm[ij[1]])), _lcm(lm[ij[0]], lm[ij[1]]), ij))
-        pairs.discard((i, j))
+        _d, _l, (i, j) = heapq.heappop(heap)
+        if (i, j) not in pairs:
+            continue
+        del pairs[(i, j)]
         s = store[i].spoly(store[j])
         if s.is_zero():
             continue
@@ -154,16 +166,23 @@ class Groebner(EliminationMethod):
         or in the coefficient field ``QQ(params, constants)`` (sympy).
     saturate : bool
         Saturate by the jet-dependent initials of the input polynomials.
+    complete : bool
+        Complete and inter-reduce the basis before reading off the
+        unknown-free elements. By default Buchberger stops at the first basis
+        element free of unknowns: it lies in the elimination ideal, so it is a
+        multiple of the MSO's relation, which :mod:`._factors` extracts
+        (3–10x faster on the friction drive, same relation).
     """
 
     name = "groebner"
     whole_model: ClassVar[bool] = True
 
-    def __init__(self, coefficients: str = "variables", saturate: bool = True):
+    def __init__(self, coefficients: str = "variables", saturate: bool = True, complete: bool = False):
         if coefficients not in ("variables", "field"):
             raise ValueError("coefficients must be 'variables' or 'field'")
         self.coefficients = coefficients
         self.saturate = saturate
+        self.complete = complete
 
     # -- one prolonged system -> relations --------------------------------
     def _relations(self, system: ProlongedSystem, problem: EliminationProblem, clock: Clock,
@@ -189,13 +208,16 @@ class Groebner(EliminationMethod):
                             h *= f
             if not h.is_constant():
                 polys.append(ring.gen(z) * h - 1)
-        basis = buchberger(ring, polys, clock, budget, where)
+        def found(h):
+            return free_of(ring, h, unknown_idx) and bool(ring.support(h) & signal_idx)
+
+        basis = buchberger(ring, polys, clock, budget, where, stop=None if self.complete else found)
         out = []
         for g in basis:
             if free_of(ring, g, unknown_idx) and ring.support(g) & signal_idx:
                 clock.check("factorisation")
-                rel = essential_part(ring, g, signal_idx, model, where)
-                out.append(canonical(ring.to_sympy(rel), model.signals))
+                rel = essential_part(ring, g, signal_idx, model, where, clock)
+                out.append(to_canonical(ring, rel, model.signals))
         return sort_relations(out, model)
 
     def _relations_sympy(self, system, unknowns, problem, clock, where):
@@ -212,8 +234,8 @@ class Groebner(EliminationMethod):
                 num = sp.numer(sp.together(g))
                 ring = Ring(list(system.known_jets) + list(system.coefficients))
                 rel = essential_part(ring, ring.from_sympy(num), {ring.index[s] for s in system.known_jets},
-                                     model, where)
-                out.append(canonical(ring.to_sympy(rel), model.signals))
+                                     model, where, clock)
+                out.append(to_canonical(ring, rel, model.signals))
         return sort_relations(out, model)
 
     def eliminate(self, problem: EliminationProblem, budget: Budget = Budget()) -> list[sp.Expr]:

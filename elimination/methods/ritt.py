@@ -68,7 +68,7 @@ def canonical_expr(ring: JetRing, poly) -> sp.Expr:
     coefficient in lex order of jets by (signal, descending order), then
     coefficients by name.
     """
-    poly = ring.primitive(poly)
+    poly = ring.primitive(poly, full=True)
     jets = sorted(((v.name, -v.order, v.index) for v in ring.jet_of[: ring.n_jets]))
     order = [i for _n, _k, i in jets] + [ring.coeff_index[c] for c in sorted(ring.coefficients)]
     best, sign = None, 1

@@ -16,7 +16,9 @@ block is solved
   initial value, or the only real root; with several real roots and no declared value the
   simulation stops and names them (no root is ever picked silently).
 
-The blocks are printed as straight-line Python over floats and ``exec``-compiled once
+The known constants are folded into the expressions as exact rationals (parameters stay
+arguments, so one compilation serves any parameter values). The blocks are printed as
+straight-line Python over floats (:mod:`.codegen`) and ``exec``-compiled once
 into ``stage`` (one evaluation, for adaptive solvers and initialisation) and
 ``integrate`` (the whole fixed-step RK4 loop with the right-hand side inlined four
 times per step, so the time loop runs no function calls and no sympy).
@@ -27,6 +29,14 @@ Pantelides, C. C. (1988). The consistent initialization of differential-algebrai
 systems. SIAM J. Sci. Stat. Comput. 9(2), 213-231 (matching and block ordering).
 Duff, I. S., Reid, J. K. (1978). An implementation of Tarjan's algorithm for the
 block triangularization of a matrix. ACM TOMS 4(2), 137-147.
+
+Notes
+-----
+The matching is a small deterministic augmenting-path (Kuhn) implementation rather than
+``networkx.bipartite.hopcroft_karp_matching``, whose result depends on set iteration order
+(and so on ``PYTHONHASHSEED``): a different matching of the same model would change the
+rounding of the generated code and break byte-identical output across runs. The tests check
+the result with ``networkx.is_perfect_matching``.
 """
 from __future__ import annotations
 
@@ -36,14 +46,10 @@ from typing import Any, Callable
 import networkx as nx
 import numpy as np
 import sympy as sp
-from sympy.printing.pycode import PythonCodePrinter
 
 from ..errors import SimulationError
 from ..jets import constant, jet, jets_in
-
-_PRINTER = PythonCodePrinter({"standard": "python3"})
-_NEWTON_TOL = 1e-12
-_NEWTON_MAX = 60
+from .codegen import explicit, integrate_source, linear, newton_n, newton_scalar, p as _p, stage_source
 
 
 class NumericFailure(Exception):
@@ -88,10 +94,6 @@ def _der_label(s: str, k: int) -> str:
     return f"der({s})" if k == 1 else f"der({s},{k})"
 
 
-def _p(expr: sp.Expr) -> str:
-    return _PRINTER.doprint(expr)
-
-
 def _fingerprint(model) -> tuple:
     return (model.name, model.states, model.algebraic, model.inputs, tuple(model.outputs.items()),
             tuple(sorted(model.constants.items())), tuple(model.parameters),
@@ -99,6 +101,7 @@ def _fingerprint(model) -> tuple:
 
 
 _CACHE: dict[tuple, CompiledSystem] = {}
+_CACHE_SIZE = 64
 
 
 def compile_model(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
@@ -108,7 +111,11 @@ def compile_model(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
     being solved for, e.g. an unknown disturbance that no equation determines.
     """
     key = (_fingerprint(model), tuple(driven))
-    if key not in _CACHE:
+    if key in _CACHE:
+        _CACHE[key] = _CACHE.pop(key)  # most recently used last
+    else:
+        if len(_CACHE) >= _CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))
         _CACHE[key] = _compile(model, tuple(driven))
     return _CACHE[key]
 
@@ -163,6 +170,7 @@ def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
     eq_faults = tuple(f for f in sorted(model.faults) if model.equation(model.faults[f]).kind != "output")
     sensor = {y: tuple(f for f in sorted(model.faults) if model.faults[f] == y) for y in model.outputs}
 
+    exact = model.constant_values()
     unknowns = [sub[jet(s, orders[s])] for s in states] + [sub[jet(z)] for z in alg]
     index = {v: i for i, v in enumerate(unknowns)}
     residual: dict[str, sp.Expr] = {}
@@ -178,7 +186,7 @@ def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
                                       file=where, where=f"equation {e.name}",
                                       fix="equations may use states and their derivatives, algebraic "
                                           "variables, inputs, constants and parameters")
-        r = sp.expand(r.xreplace(sub))
+        r = sp.expand(r.xreplace(exact).xreplace(sub))  # known constants folded in exactly
         residual[e.name] = r
         present = sorted((v for v in r.free_symbols if v in index), key=index.get)
         degree[e.name] = {v: sp.degree(r, v) for v in present}
@@ -196,6 +204,31 @@ def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
                                   "; give the algebraic variables that no equation determines (e.g. an unknown "
                                   "disturbance) as signals in simulation.inputs" if len(dae) < len(unknowns) else ""))
     eq_names = [e.name for e in dae]
+    match, members_in_order = _causal_order(eq_names, degree, index, labels, unknowns, where)
+    blocks, body_init, body_loop, newton_blocks = _solve_blocks(members_in_order, match, residual, degree,
+                                                                 labels, where)
+
+    xs = [f"x_{s}_{j}" for s, j in ode]
+    derivs = [f"x_{s}_{j + 1}" if j + 1 < orders[s] else f"d_{s}" for s, j in ode]
+    zs = [f"z_{z}" for z in alg]
+    us = [f"u_{u}" for u in signal_names]
+    fs = [f"f_{f}" for f in eq_faults]
+    ps = [f"p_{p}" for p in model.parameters]
+    src = stage_source(xs, us, fs, ps, zs, derivs, body_init, body_loop)
+    src += "\n\n" + integrate_source(xs, us, fs, ps, zs, derivs, body_loop)
+    namespace = _namespace(model, newton_blocks)
+    exec(compile(src, f"<rpinn simulation of {model.name}>", "exec"), namespace)  # noqa: S102 - generated here
+    outputs = _outputs(model, sensor)
+    return CompiledSystem(model.name, states, orders, tuple(ode), alg, signal_names, eq_faults, sensor,
+                          tuple(model.parameters), tuple(blocks), src, namespace["stage"], namespace["integrate"],
+                          outputs, newton_blocks)
+
+
+def _causal_order(eq_names, degree, index, labels, unknowns, where):
+    """Match equations to unknowns, then order the strongly connected blocks causally.
+
+    Returns the matching (equation -> unknown) and the blocks as lists of equation names.
+    """
     cands = {e: sorted(degree[e], key=lambda v: (degree[e][v] != 1, index[v])) for e in eq_names}
     match = _matching(eq_names, cands)
     if len(match) < len(eq_names):
@@ -217,12 +250,20 @@ def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
     pos = {e: i for i, e in enumerate(eq_names)}
     order = list(nx.lexicographical_topological_sort(
         cond, key=lambda c: min(pos[e] for e in cond.nodes[c]["members"])))
+    return match, [sorted(cond.nodes[c]["members"], key=pos.get) for c in order]
+
+
+def _solve_blocks(members_in_order, match, residual, degree, labels, where):
+    """Classify each block (explicit, linear, newton) and print its code.
+
+    Returns the blocks, the code lines for the first evaluation (root choice at t = 0) and for
+    every later evaluation, and the Newton blocks by index.
+    """
     blocks: list[Block] = []
     body_loop: list[str] = []
     body_init: list[str] = []
     newton_blocks: dict[int, Block] = {}
-    for c in order:
-        members = sorted(cond.nodes[c]["members"], key=pos.get)
+    for members in members_in_order:
         vars_ = [match[e] for e in members]
         rs = [residual[e] for e in members]
         bi = len(blocks)
@@ -232,17 +273,15 @@ def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
             if degree[members[0]][v] == 1:
                 m, g0 = sp.Poly(r, v).all_coeffs()
                 blocks.append(Block(tuple(members), label_vars, "explicit"))
-                line = _explicit(v, m, g0)
+                line = explicit(v, m, g0)
                 body_loop.append(line)
                 body_init.append(line)
                 continue
-            if v.name.startswith("d_"):  # pragma: no cover - excluded by the degree check above
-                raise SimulationError("nonlinear in a derivative", file=where)
             blk = Block(tuple(members), label_vars, "newton")
             blocks.append(blk)
             newton_blocks[bi] = blk
             coeffs = sp.Poly(r, v).all_coeffs()
-            newton = _newton1(bi, v, r)
+            newton = newton_scalar(bi, v, r)
             body_loop.extend(newton)
             body_init.append(f"{v} = _pick({bi}, ({', '.join(_p(k) for k in coeffs)},), {v}, log)")
             body_init.extend(newton)
@@ -250,7 +289,7 @@ def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
         poly_deg = max(sp.Poly(r, *vars_).total_degree() for r in rs)
         if poly_deg <= 1:
             blocks.append(Block(tuple(members), label_vars, "linear"))
-            lines = _linear(bi, vars_, rs)
+            lines = linear(bi, vars_, rs)
             body_loop.extend(lines)
             body_init.extend(lines)
             continue
@@ -262,138 +301,11 @@ def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
         blk = Block(tuple(members), label_vars, "newton")
         blocks.append(blk)
         newton_blocks[bi] = blk
-        lines = _newton_n(bi, vars_, rs)
+        lines = newton_n(bi, vars_, rs)
         body_loop.extend(lines)
         body_init.append(f"_require({bi}, ({', '.join(map(str, vars_))},))")
         body_init.extend(lines)
-
-    xs = [f"x_{s}_{j}" for s, j in ode]
-    derivs = [f"x_{s}_{j + 1}" if j + 1 < orders[s] else f"d_{s}" for s, j in ode]
-    zs = [f"z_{z}" for z in alg]
-    us = [f"u_{u}" for u in signal_names]
-    fs = [f"f_{f}" for f in eq_faults]
-    ps = [f"p_{p}" for p in model.parameters]
-    consts = [f"c_{c} = {float(v)!r}" for c, v in model.constants.items()]
-    src = _stage_source(consts, xs, us, fs, ps, zs, derivs, body_init, body_loop)
-    src += "\n\n" + _integrate_source(consts, xs, us, fs, ps, zs, derivs, body_loop)
-    namespace = _namespace(model, newton_blocks)
-    exec(compile(src, f"<rpinn simulation of {model.name}>", "exec"), namespace)  # noqa: S102 - generated here
-    outputs = _outputs(model, sensor)
-    return CompiledSystem(model.name, states, orders, tuple(ode), alg, signal_names, eq_faults, sensor,
-                          tuple(model.parameters), tuple(blocks), src, namespace["stage"], namespace["integrate"],
-                          outputs, newton_blocks)
-
-
-def _explicit(v, m, g0) -> str:
-    if m == 1:
-        return f"{v} = -({_p(g0)})"
-    if m == -1:
-        return f"{v} = {_p(g0)}"
-    return f"{v} = -({_p(g0)})/({_p(m)})"
-
-
-def _newton1(bi: int, v, r) -> list[str]:
-    dr = sp.diff(r, v)
-    return [
-        "_n = 0",
-        "while True:",
-        f"    _r = {_p(r)}",
-        f"    _j = {_p(dr)}",
-        "    if not (_j != 0.0):",
-        f"        raise _NF({bi}, 'zero or non-finite slope')",
-        "    _s = _r/_j",
-        f"    {v} = {v} - _s",
-        f"    if abs(_s) <= {_NEWTON_TOL!r}*(1.0 + abs({v})):",
-        "        break",
-        "    _n += 1",
-        f"    if _n >= {_NEWTON_MAX}:",
-        f"        raise _NF({bi}, 'no convergence')",
-    ]
-
-
-def _linear(bi: int, vars_, rs) -> list[str]:
-    zero = {v: 0 for v in vars_}
-    a = [[_p(sp.Poly(r, *vars_).coeff_monomial(v)) for v in vars_] for r in rs]
-    b = [_p(r.xreplace(zero)) for r in rs]
-    rows = ", ".join("[" + ", ".join(row) + "]" for row in a)
-    return [f"{', '.join(map(str, vars_))}, = _solve({bi}, [{rows}], [{', '.join(b)}])"]
-
-
-def _newton_n(bi: int, vars_, rs) -> list[str]:
-    jac = [[_p(sp.diff(r, v)) for v in vars_] for r in rs]
-    names = ", ".join(map(str, vars_))
-    return [
-        "_n = 0",
-        "while True:",
-        f"    _st = _solve({bi}, [{', '.join('[' + ', '.join(row) + ']' for row in jac)}], "
-        f"[{', '.join(_p(-r) for r in rs)}])",
-        f"    {names}, = [_a + _b for _a, _b in zip(({names},), _st)]",
-        f"    if max(abs(_b)/(1.0 + abs(_a)) for _a, _b in zip(({names},), _st)) <= {_NEWTON_TOL!r}:",
-        "        break",
-        "    _n += 1",
-        f"    if _n >= {_NEWTON_MAX}:",
-        f"        raise _NF({bi}, 'no convergence')",
-    ]
-
-
-def _unpack(names: list[str], source: str) -> str:
-    return f"{', '.join(names)}, = {source}" if names else "pass"
-
-
-def _indent(lines: list[str], n: int) -> list[str]:
-    return [" " * n + ln for ln in lines]
-
-
-def _stage_source(consts, xs, us, fs, ps, zs, derivs, body_init, body_loop) -> str:
-    lines = ["def stage(X, U, F, P, Z, init=False, log=None):", *_indent(consts, 4),
-             *_indent([_unpack(xs, "X"), _unpack(us, "U"), _unpack(fs, "F"), _unpack(ps, "P"), _unpack(zs, "Z")], 4)]
-    if not zs:
-        lines.append("    _ = init, log")
-    lines += ["    if init:", *_indent(body_init or ["pass"], 8), "    else:"]
-    lines += _indent(body_loop or ["pass"], 8)
-    lines.append(f"    return [{', '.join(derivs)}], [{', '.join(zs)}]")
-    return "\n".join(lines)
-
-
-def _integrate_source(consts, xs, us, fs, ps, zs, derivs, body) -> str:
-    S = [f"S{k}" for k in range(len(xs))]
-    L = ["def integrate(X0, UA, UM, UB, FA, P, Z0, h, limit, n):", *_indent(consts, 4)]
-    L += _indent([_unpack(ps, "P"), _unpack(S, "X0"), _unpack(zs, "Z0"),
-                  _unpack([f"UA_{u}" for u in us], "UA"), _unpack([f"UM_{u}" for u in us], "UM"),
-                  _unpack([f"UB_{u}" for u in us], "UB"), _unpack([f"FA_{f}" for f in fs], "FA"),
-                  "h2 = 0.5*h", "h6 = h/6.0"], 4)
-    rec_x = [f"RX{k}" for k in range(len(xs))]
-    rec_z = [f"RZ{k}" for k in range(len(zs))]
-    L += _indent([f"{r} = [0.0]*n" for r in rec_x + rec_z] + ["k = 0", "try:"], 4)
-    loop: list[str] = ["for k in range(n):"]
-    inner: list[str] = []
-
-    def stage(x_of, u_src):
-        out = [f"{x} = {x_of(k)}" for k, x in enumerate(xs)]
-        out += [f"{u} = {u_src}_{u}[k]" for u in us]
-        return out + body
-
-    inner += [f"{f} = FA_{f}[k]" for f in fs]
-    inner += stage(lambda k: S[k], "UA")
-    inner += [f"{rec_x[k]}[k] = {S[k]}" for k in range(len(xs))] + [f"{rec_z[k]}[k] = {z}" for k, z in enumerate(zs)]
-    inner += ["if k == n - 1:", "    break"]
-    inner += [f"K1_{k} = {d}" for k, d in enumerate(derivs)]
-    inner += stage(lambda k: f"{S[k]} + h2*K1_{k}", "UM")
-    inner += [f"K2_{k} = {d}" for k, d in enumerate(derivs)]
-    inner += stage(lambda k: f"{S[k]} + h2*K2_{k}", "UM")
-    inner += [f"K3_{k} = {d}" for k, d in enumerate(derivs)]
-    inner += stage(lambda k: f"{S[k]} + h*K3_{k}", "UB")
-    inner += [f"K4_{k} = {d}" for k, d in enumerate(derivs)]
-    inner += [f"{S[k]} = {S[k]} + h6*(K1_{k} + 2.0*(K2_{k} + K3_{k}) + K4_{k})" for k in range(len(xs))]
-    check = " and ".join(f"-limit < {s} < limit" for s in S) or "True"
-    inner += [f"if not ({check}):", f"    return [{', '.join(rec_x)}], [{', '.join(rec_z)}], "
-              f"(k + 1, 'limit', [{', '.join(S)}])"]
-    loop += _indent(inner, 4)
-    L += _indent(loop, 8)
-    L += ["    except (ZeroDivisionError, OverflowError, ValueError, _NumericFailure) as exc:",
-          f"        return [{', '.join(rec_x)}], [{', '.join(rec_z)}], (k, exc, [{', '.join(S)}])",
-          f"    return [{', '.join(rec_x)}], [{', '.join(rec_z)}], None"]
-    return "\n".join(L)
+    return blocks, body_init, body_loop, newton_blocks
 
 
 def _namespace(model, newton_blocks: dict[int, Block]) -> dict[str, Any]:

@@ -67,13 +67,23 @@ class Signal:
     mid: np.ndarray | None = None
     jump_times: list[float] = field(default_factory=list)
     function: Any = None  # scalar t -> value (smooth signals), for adaptive solvers
+    drive_noise: np.ndarray | None = None  # noise added to the applied signal, held over each step
+
+    @property
+    def applied(self) -> np.ndarray:
+        """The samples of the signal that drives the system (with drive noise, if any)."""
+        return self.values if self.drive_noise is None else self.values + self.drive_noise
 
     def stages(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Values at ``t_k``, ``t_k + dt/2`` and ``t_{k+1}`` (left limit) for each step ``k``."""
         if self.piecewise_constant:
-            held = self.values[:-1]
-            return self.values, held, held
-        return self.values, self.mid, self.values[1:]
+            a, m, b = self.values, self.values[:-1], self.values[:-1]
+        else:
+            a, m, b = self.values, self.mid, self.values[1:]
+        if self.drive_noise is not None:
+            n = self.drive_noise
+            a, m, b = a + n, m + n[:-1], b + n[:-1]
+        return a, m, b
 
     def at(self, t: float, start: int) -> float:
         """Value at time ``t`` inside a segment without jumps that starts at sample ``start``."""

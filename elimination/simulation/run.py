@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import SimulationError
 from .compile import NumericFailure, compile_model
 from .inputs import Grid, make_signal
-from .noise import INPUT_STREAM, add_noise, generator
+from .noise import INPUT_STREAM, NOISE_STREAM, add_noise, generator, noise_sigma
 from .region import check_region, compile_conditions
 from .solvers import rk4, scipy_ivp
 from .spec import FaultInjection, SimulationSpec, resolve_spec
@@ -75,6 +75,13 @@ def simulate(model, *, seed: int | None = None, t_end: float | None = None, dt: 
     signals = [make_signal(model, u, spec.inputs[u], grid, generator(spec.seed, INPUT_STREAM, u))
                for u in tuple(model.inputs) + driven]
     system = compile_model(model, driven)
+    drive_sigma = {}
+    if spec.input_noise == "driven":
+        for s in signals:
+            snr = spec.snr_db.get(s.name)
+            if s.name in model.inputs and snr is not None:
+                drive_sigma[s.name] = noise_sigma(s.values, snr)
+                s.drive_noise = drive_sigma[s.name] * generator(spec.seed, NOISE_STREAM, s.name).standard_normal(grid.n)
     fault_values, fault_meta = _faults(model, spec, grid)
     eq_faults = [fault_values.get(f, np.zeros(grid.n)) for f in system.faults]
     params = [spec.parameters[p] for p in model.parameters]
@@ -82,7 +89,7 @@ def simulate(model, *, seed: int | None = None, t_end: float | None = None, dt: 
     z_guess = [spec.initial_algebraic.get(z, math.nan) for z in system.algebraic]
     roots: list[dict] = []
     try:
-        _, z0 = system.stage(x0, [float(s.values[0]) for s in signals], [float(f[0]) for f in eq_faults], params,
+        _, z0 = system.stage(x0, [float(s.applied[0]) for s in signals], [float(f[0]) for f in eq_faults], params,
                              z_guess, init=True, log=roots)
     except (ZeroDivisionError, OverflowError, ValueError, NumericFailure) as exc:
         raise SimulationError(f"cannot solve the algebraic equations at t = 0: {_reason(exc)}", file=model.path,
@@ -95,22 +102,12 @@ def simulate(model, *, seed: int | None = None, t_end: float | None = None, dt: 
         X, Z, fail = scipy_ivp(system, x0, signals, eq_faults, params, z0, grid, spec.divergence_limit, spec.scipy)
     states = {s: X[system.ode.index((s, 0))] for s in model.states}
     alg = {z: Z[i] for i, z in enumerate(system.algebraic)}
-    alg.update({s.name: s.values for s in signals if s.name in driven})
+    alg.update({s.name: s.applied for s in signals if s.name in driven})
     alg = {z: alg[z] for z in model.algebraic}
-    clean_in = {s.name: s.values for s in signals if s.name in model.inputs}
+    clean_in = {s.name: s.applied for s in signals if s.name in model.inputs}
     region = compile_conditions(model, spec.valid_region)
     if fail is not None:
-        err = _diverged(model, system, spec, t, fail)
-        k = min(int(fail[0]), len(t))
-        if region and k > 0:
-            cut = {n: v[:k] for n, v in {**states, **alg, **clean_in}.items()}
-            try:
-                check_region(model, region, t[:k], cut, spec.parameters)
-            except SimulationError as left:
-                left.what += f"; the simulation then diverged at t = {k * spec.dt:.6g} s"
-                left.args = (left.one_line(),)
-                raise left from None
-        raise err
+        raise _failure(model, system, spec, t, fail, region, {**states, **alg, **clean_in})
     clean_out = system.outputs(states, alg, clean_in, spec.parameters, fault_values)
     for y, v in clean_out.items():
         bad = np.flatnonzero(~np.isfinite(v))
@@ -118,7 +115,9 @@ def simulate(model, *, seed: int | None = None, t_end: float | None = None, dt: 
             raise SimulationError(f"output {y} is not finite at t = {t[bad[0]]:.6g} s", file=model.path,
                                   where=f"output {y}", fix="check the output expression (a division by zero?)")
     check_region(model, region, t, {**states, **alg, **clean_in}, spec.parameters)
-    noisy, sigmas = add_noise({**clean_in, **clean_out}, spec.snr_db, spec.seed)
+    snr = {k: (None if k in drive_sigma else v) for k, v in spec.snr_db.items()}
+    noisy, sigmas = add_noise({**clean_in, **clean_out}, snr, spec.seed)
+    sigmas.update(drive_sigma)
     jumps = {s.name: list(s.jump_times) for s in signals if s.name in model.inputs}
     meta = _meta(model, spec, signals, fault_meta, jumps, sigmas, roots)
     clean = {**clean_in, **clean_out, **states, **alg}
@@ -151,7 +150,7 @@ def _check_declared(model, system, spec: SimulationSpec, z0) -> None:
                                   file=model.path, where=f"simulation.initial.{z}", fix=f"remove one of the two")
         value = z0[system.algebraic.index(z)]
         if z in fixed and abs(value - declared) > 1e-6 * (1.0 + abs(value)):
-            raise SimulationError(f"simulation.initial.{z} = {declared!r} contradicts the equations, which give "
+            raise SimulationError(f"the declared value {declared!r} contradicts the equations, which give "
                                   f"{z} = {value:.6g} at t = 0", file=model.path, where=f"simulation.initial.{z}",
                                   fix=f"remove {z} from simulation.initial (it follows from the states), or fix it")
 
@@ -178,6 +177,19 @@ def _diverged(model, system, spec: SimulationSpec, t: np.ndarray, fail) -> Simul
                                f"--solver scipy)")
 
 
+def _failure(model, system, spec: SimulationSpec, t: np.ndarray, fail, region, values) -> SimulationError:
+    """The error for a failed run: leaving the valid region first, if it did, else the divergence."""
+    k = min(int(fail[0]), len(t))
+    if region and k > 0:
+        try:
+            check_region(model, region, t[:k], {n: v[:k] for n, v in values.items()}, spec.parameters)
+        except SimulationError as left:
+            left.what += f"; the simulation then diverged at t = {k * spec.dt:.6g} s"
+            left.args = (left.one_line(),)
+            return left
+    return _diverged(model, system, spec, t, fail)
+
+
 def _model_digest(model) -> str:
     if model.path and Path(model.path).is_file():
         data = Path(model.path).read_bytes()
@@ -200,7 +212,7 @@ def _meta(model, spec: SimulationSpec, signals, fault_meta, jumps, sigmas, roots
         "parameters": dict(spec.parameters), "constants": dict(model.constants),
         "initial": {(s if j == 0 else f"der({s},{j})"): v for (s, j), v in sorted(spec.initial.items())},
         "initial_algebraic": dict(sorted(spec.initial_algebraic.items())),
-        "snr_db": dict(spec.snr_db), "noise_sigma": sigmas,
+        "snr_db": dict(spec.snr_db), "noise_sigma": sigmas, "input_noise": spec.input_noise,
         "inputs": {s.name: s.spec for s in signals}, "faults": fault_meta, "jump_times": jumps,
         "valid_region": list(spec.valid_region), "divergence_limit": spec.divergence_limit,
     }

@@ -59,10 +59,15 @@ def scipy_ivp(system: CompiledSystem, x0, signals: list[Signal], faults: list[np
     params = list(params)
     zcur = [list(z0)]
     bps = breakpoints(signals, faults, grid)
+    budget = [int(options.get("max_evaluations", 0)) or 2000 * grid.n]
     for a, b in zip(bps, bps[1:]):
         F = [float(f[a]) for f in faults]
 
         def fun(tt, y, a=a, F=F):
+            budget[0] -= 1
+            if budget[0] < 0:
+                raise NumericFailure(f"solve_ivp used up its budget of right-hand-side evaluations (the model may "
+                                     f"be stiff: try simulation.scipy.method: Radau or LSODA)")
             U = [s.at(tt, a) for s in signals]
             dx, z = system.stage(list(y), U, F, params, zcur[0])
             zcur[0] = z

@@ -16,10 +16,13 @@ from typing import Any, Mapping
 
 from ..errors import SimulationError
 
-KEYS = ("t_end", "n_points", "dt", "solver", "seed", "snr_db", "initial", "inputs", "valid_region",
+KEYS = ("t_end", "n_points", "dt", "solver", "seed", "snr_db", "input_noise", "initial", "inputs", "valid_region",
         "divergence_limit", "scipy")
+INPUT_NOISE = ("measured", "driven")
 SOLVERS = ("rk4", "scipy")
-SCIPY_KEYS = ("method", "rtol", "atol")
+SCIPY_KEYS = ("method", "rtol", "atol", "max_evaluations")
+SCIPY_METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+MAX_POINTS = 50_000_000  # a record longer than this is almost surely a typo in t_end or dt
 _FAULT = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*=\s*([^@]+?)\s*@\s*(.+?)\s*$")
 _DER = re.compile(r"^der\(\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:,\s*(\d+)\s*)?\)$")
 
@@ -75,6 +78,7 @@ class SimulationSpec:
     parameters: dict[str, float]
     valid_region: tuple[str, ...] = ()
     divergence_limit: float = 1e9
+    input_noise: str = "measured"
     scipy: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -125,6 +129,9 @@ def resolve_spec(model, *, seed=None, t_end=None, dt=None, solver=None, snr_db=N
                     "simulation.t_end")
     if n < 2:
         raise _err(model, "t_end", f"the record has {n} sample(s)", "make t_end at least two steps dt long")
+    if n > MAX_POINTS:
+        raise _err(model, "t_end", f"the record would have {n} samples (more than {MAX_POINTS})",
+                   "use a shorter t_end or a larger dt")
     solver_v = str(solver if solver is not None else sim.get("solver", "rk4"))
     if solver_v not in SOLVERS:
         raise _err(model, "solver", f"unknown solver {solver_v!r}", f"use one of {', '.join(SOLVERS)}")
@@ -168,10 +175,24 @@ def resolve_spec(model, *, seed=None, t_end=None, dt=None, solver=None, snr_db=N
     for k in sp_opts:
         if k not in SCIPY_KEYS:
             raise _err(model, f"simulation.scipy.{k}", f"unknown key {k!r}", f"allowed keys: {', '.join(SCIPY_KEYS)}")
-    scipy_opts = {"method": str(sp_opts.get("method", "DOP853")),
+    method = str(sp_opts.get("method", "DOP853"))
+    if method not in SCIPY_METHODS:
+        raise _err(model, "simulation.scipy.method", f"unknown solve_ivp method {method!r}",
+                   f"use one of {', '.join(SCIPY_METHODS)}")
+    scipy_opts = {"method": method,
                   "rtol": _num(model, sp_opts.get("rtol", 1e-10), "simulation.scipy.rtol", positive=True),
-                  "atol": _num(model, sp_opts.get("atol", 1e-12), "simulation.scipy.atol", positive=True)}
-    return SimulationSpec(dt=dt_v, n_points=n, solver=solver_v, seed=seed_raw, snr_db=snr, initial=init,
+                  "atol": _num(model, sp_opts.get("atol", 1e-12), "simulation.scipy.atol", positive=True),
+                  "max_evaluations": int(_num(model, sp_opts.get("max_evaluations", 2000 * n),
+                                              "simulation.scipy.max_evaluations", positive=True))}
+    input_noise = str(sim.get("input_noise", "measured"))
+    if input_noise not in INPUT_NOISE:
+        raise _err(model, "simulation.input_noise", f"unknown input noise mode {input_noise!r}",
+                   "use measured (the recorded input is noisy, the system sees the clean one) or driven "
+                   "(the noisy input drives the system and is recorded)")
+    if input_noise == "driven" and solver_v != "rk4":
+        raise _err(model, "simulation.input_noise", "input_noise: driven needs the rk4 solver",
+                   "use --solver rk4 (the noise is held over each fixed step)")
+    return SimulationSpec(input_noise=input_noise, dt=dt_v, n_points=n, solver=solver_v, seed=seed_raw, snr_db=snr, initial=init,
                           initial_algebraic=init_alg, inputs=raw_inputs, faults=fault_list, parameters=params,
                           valid_region=tuple(valid), divergence_limit=limit, scipy=scipy_opts)
 

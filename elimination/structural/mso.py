@@ -25,7 +25,7 @@ from typing import Callable, Iterable
 
 from ..errors import BudgetExceededError
 from .dm import is_pso, over_determined, redundancy
-from .graph import Structure, adjacency, augment_from_variable, max_matching
+from .graph import Structure, adjacency, max_matching
 
 
 class _Lumped:
@@ -44,46 +44,83 @@ class _Lumped:
 def _classes(s: _Lumped) -> list[list[int]]:
     """Equivalence classes of the PSO set ``s`` (indices into ``s``), ordered by first member.
 
-    One maximum matching of ``s`` is computed once; the over-determined part
-    of ``s`` minus one equation is obtained from it by re-matching the freed
-    variable (one alternating search) and one alternating sweep.
+    With a maximum matching of ``s`` (it covers every variable), write
+    ``q -> p`` when ``q`` contains the variable matched to ``p``; ``M+`` is
+    what the unmatched equations reach. For an equation ``e`` the matching is
+    first changed along an alternating path ``u -> … -> e`` from an unmatched
+    ``u`` so that ``e`` is unmatched; ``(s \\ {e})+`` is then what the other
+    unmatched equations reach, and the class of ``e`` is the rest. Reachability
+    is computed on bit sets, one pass per class.
     """
     n = len(s.members)
     adj = [sorted(v) for v in s.vars]
-    var_eqs: dict[int, list[int]] = {}
-    for e, vs in enumerate(adj):
-        for v in vs:
-            var_eqs.setdefault(v, []).append(e)
-    base = max_matching(adj)
-    base_inv = {v: e for e, v in base.items()}
+    var_of_eq = max_matching(adj)
+    eq_of_var = {v: e for e, v in var_of_eq.items()}
+    succ = []                                   # succ[q]: bit set of the equations q points to
+    for q in range(n):
+        m = 0
+        for v in adj[q]:
+            m |= 1 << eq_of_var[v]
+        succ.append(m)
+    unmatched = [q for q in range(n) if q not in var_of_eq]
+    umask = 0
+    for u in unmatched:
+        umask |= 1 << u
+    full = (1 << n) - 1
+    # one BFS tree from the unmatched equations gives an alternating path to every equation
+    parent = [-1] * n
+    seen = umask
+    frontier = list(unmatched)
+    while frontier:
+        nxt = []
+        for q in frontier:
+            new = succ[q] & ~seen
+            seen |= new
+            while new:
+                low = new & -new
+                p = low.bit_length() - 1
+                new ^= low
+                parent[p] = q
+                nxt.append(p)
+        frontier = nxt
     cls_of = [-1] * n
     classes: list[list[int]] = []
     for e in range(n):
         if cls_of[e] >= 0:
             continue
-        var_of_eq = dict(base)
-        eq_of_var = dict(base_inv)
-        v = var_of_eq.pop(e, None)
-        if v is not None:
-            del eq_of_var[v]
-            augment_from_variable(var_eqs, v, var_of_eq, eq_of_var, lambda q, _e=e: q != _e)
-        # alternating sweep from the unmatched equations of s \ {e}
-        reached = [q for q in range(n) if q != e and q not in var_of_eq]
-        seen_e = set(reached)
-        seen_v: set[int] = set()
-        i = 0
-        while i < len(reached):
-            q = reached[i]
-            i += 1
-            for w in adj[q]:
-                if w in seen_v:
-                    continue
-                seen_v.add(w)
-                nxt = eq_of_var.get(w)
-                if nxt is not None and nxt not in seen_e:
-                    seen_e.add(nxt)
-                    reached.append(nxt)
-        members = [q for q in range(n) if q not in seen_e]     # includes e
+        # path u = q0 -> q1 -> ... -> qk = e; after the flip, the variable of q_i is matched to q_(i-1)
+        remap: dict[int, int] = {}
+        q = e
+        while parent[q] >= 0:
+            remap[q] = parent[q]
+            q = parent[q]
+        u = q
+        pmask = 0
+        for p in remap:
+            pmask |= 1 << p
+        reach = umask & ~(1 << u) if remap else umask & ~(1 << e)
+        frontier_mask = reach
+        while frontier_mask:
+            nb = 0
+            while frontier_mask:
+                low = frontier_mask & -frontier_mask
+                nb |= succ[low.bit_length() - 1]
+                frontier_mask ^= low
+            if nb & pmask:
+                hit = nb & pmask
+                nb &= ~pmask
+                while hit:
+                    low = hit & -hit
+                    nb |= 1 << remap[low.bit_length() - 1]
+                    hit ^= low
+            frontier_mask = nb & ~reach
+            reach |= frontier_mask
+        rest = full & ~reach
+        members = []
+        while rest:
+            low = rest & -rest
+            members.append(low.bit_length() - 1)
+            rest ^= low
         k = len(classes)
         for q in members:
             cls_of[q] = k
@@ -152,9 +189,19 @@ def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,
                 on_mso(mso)
             return
         classes = _classes(s)
-        lumped = _lump(s, classes)
         rem = [all(removable[q] for q in cl) for cl in classes]
         order = [i for i, r in enumerate(rem) if r]
+        if s.redundancy() == 2:
+            # removing any class leaves redundancy one: each removable class gives an MSO directly
+            every = [m for ms in s.members for m in ms]
+            for i in order:
+                drop = {m for q in classes[i] for m in s.members[q]}
+                mso = tuple(sorted(m for m in every if m not in drop))
+                found.append(mso)
+                if on_mso is not None:
+                    on_mso(mso)
+            return
+        lumped = _lump(s, classes)
         n = len(classes)
         keep = [True] * n
         for i in order:
@@ -168,7 +215,8 @@ def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,
 
     recurse(root, [True] * len(root_ix))
     found.sort()
-    return [structure.names(m) for m in found]
+    names = structure.equations
+    return [tuple(names[i] for i in m) for m in found]
 
 
 def is_mso(structure: Structure, equations: Iterable[str]) -> bool:

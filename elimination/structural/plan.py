@@ -7,30 +7,42 @@ which structurally contains the jets ``x^(m+k) … x^(s+k)`` of every unknown
 orders ``c = (c_e)`` the *prolonged system* is ``P(c) = {D^k e : 0 ≤ k ≤ c_e}``
 viewed algebraically: every jet is a separate variable.
 
-The plan is a ``c`` of least total ``Σ c_e`` for which ``P(c)`` is
-structurally over-determined, together with an algebraic MSO ``S ⊆ P(c)``
-(jets as variables). Every such ``S`` uses every equation of ``M`` (its
-projection onto ``M`` is differentially over-determined, and ``M`` is
-minimal) and, because ``c`` is least, the top derivative ``D^{c_e} e`` of every
-equation; so the highest derivative of each known signal in the ARR,
-``max_e (s_ey + c_e)``, depends on ``c`` only. Ties on ``Σ c_e`` are broken by
-the lowest highest known-signal order, then the lowest sum of known-signal
-orders, then ``c`` in model order.
+The plan is the least ``c`` for which ``P(c)`` is structurally
+over-determined, together with an algebraic MSO ``S ⊆ P(c)`` (jets as
+variables). Every such ``S`` uses every equation of ``M`` (its projection onto
+``M`` is differentially over-determined, and ``M`` is minimal) and, because
+``c`` is minimal, the top derivative ``D^{c_e} e`` of every equation; so the
+highest derivative of each known signal in the ARR, ``max_e (s_ey + c_e)``,
+depends on ``c`` only.
 
-The search is exact: best-first over ``c`` by that key, starting from ``0``.
-A child of ``c`` is obtained in one of two ways, each of which keeps every
-*tight* feasible ``c' ≥ c`` (one whose MSO uses all top derivatives) above
-some child:
+(Proofs. If the projection of ``S`` onto ``M`` were not over-determined it
+would have a matching ``e ↦ x_e`` covering its equations, and ``(e, k) ↦
+x_e^(s + k)`` would then match every equation of ``S``. If ``S`` missed
+``D^{c_e} e``, it would lie in ``P(c - 1_e)``, against the minimality of ``c``.)
 
-* In an algebraic MSO every variable occurs in two equations at least. The
-  top jet ``x^(s_ex + c_e)`` of ``D^{c_e} e`` therefore occurs in some other
-  equation's top derivative, ``s_e'x + c'_e' ≥ s_ex + c'_e``. If ``c`` breaks
-  this for ``(e, x)``, the children raise ``c_e'`` to ``s_ex + c_e - s_e'x``,
-  one child for each other equation ``e'`` containing ``x``.
-* Otherwise the children are ``c + 1_e`` for every ``e``.
+Feasibility of ``P(c)`` is one maximum matching (``P(c)`` is over-determined
+iff some prolonged equation is left unmatched) and it is monotone in ``c``
+(adding equations keeps an over-determined subset). The search:
 
-Feasibility of ``P(c)`` is one maximum matching: ``P(c)`` is structurally
-over-determined iff some prolonged equation is left unmatched.
+1. the smallest uniform order ``k`` with ``P(k, …, k)`` over-determined
+   (bounded by ``max_order``);
+2. a descent: each ``c_e`` in turn is lowered (binary search) to the least
+   value that keeps ``P(c)`` over-determined. By monotonicity one pass ends at
+   a *minimal* element: no equation can be differentiated fewer times.
+3. The descent is run in model order and in reverse order. In every case we
+   have checked (the property tests compare with brute force over all ``c``)
+   the feasible set has a single minimal element, its componentwise minimum,
+   so both descents agree and the result is also the least total ``Σ c_e``.
+   Should they ever differ, an exact best-first search over ``c`` by
+   ``(Σ c_e, highest known-signal order, sum of known-signal orders, c)``
+   decides, pruned by the rule that every jet of an algebraic MSO lies in two
+   of its equations (so the top jet ``x^(s_ex + c_e)`` of a top derivative must
+   also be reached by another equation, ``s_e'x + c_e' ≥ s_ex + c_e``).
+
+When ``P(c)`` has redundancy above one, non-top derivatives are dropped
+(lowest first) until a single algebraic MSO remains; ``jets[e]`` lists the
+derivatives of ``e`` it uses, usually ``0 … c_e`` but not always (for
+``x + z = u, y1 = x', y2 = z'`` only ``D(x + z = u)`` is used).
 
 References
 ----------
@@ -49,7 +61,6 @@ from typing import Iterable, Mapping, Sequence
 from ..errors import BudgetExceededError, StructuralError
 from .dm import over_determined
 from .graph import DifferentialStructure, Structure, max_matching
-from .mso import find_msos
 from .types import DifferentiationPlan
 
 
@@ -89,8 +100,11 @@ def _signal_orders(ds: DifferentialStructure, jets: Mapping[str, Iterable[int]])
 
 
 def differentiation_plan(ds: DifferentialStructure, equations: Sequence[str], *, max_order: int = 8,
-                         seconds: float = 30.0) -> DifferentiationPlan:
+                         seconds: float = 30.0, exact: bool = False) -> DifferentiationPlan:
     """Least differentiation plan of the MSO ``equations`` (see the module docstring).
+
+    ``exact=True`` also runs the exact best-first search (exponential in the
+    worst case; for checking) even when the two descents agree.
 
     Raises
     ------
@@ -139,20 +153,70 @@ def differentiation_plan(ds: DifferentialStructure, equations: Sequence[str], *,
         return None
 
     start = time.perf_counter()
+    where = f"MSO {{{', '.join(eqs)}}}"
+
+    def out_of_time() -> bool:
+        return time.perf_counter() - start > seconds
+
+    # 1. the smallest uniform prolongation that is over-determined
+    uniform = None
+    for k in range(max_order + 1):
+        if out_of_time():
+            raise BudgetExceededError(f"the differentiation plan search exceeded {seconds:g} s", where=where,
+                                      fix="raise the time budget")
+        if feasible((k,) * n):
+            uniform = k
+            break
+    if uniform is None:
+        raise BudgetExceededError(f"no differentiation plan with at most {max_order} derivatives of each equation",
+                                  where=where, fix="raise the prolongation order budget (max_order)")
+    # 2. lower each order as far as it goes; one pass gives a minimal element (monotonicity)
+    forward = _descend(feasible, (uniform,) * n, range(n))
+    backward = _descend(feasible, (uniform,) * n, range(n - 1, -1, -1))
+    if forward == backward and not exact:
+        best = forward
+    else:
+        best = _least_sum_search(key, feasible, violation, n, max_order, min(forward, backward, key=key),
+                                 lambda: out_of_time())
+    return _extract(sub, eqs, best)
+
+
+def _descend(feasible, c: tuple[int, ...], order) -> tuple[int, ...]:
+    """Lower ``c_i`` (in ``order``) to the least value that keeps ``P(c)`` over-determined.
+
+    Feasibility is monotone, so when a coordinate cannot go lower it never can
+    after the others have gone down: a single pass ends at a minimal element.
+    """
+    c = list(c)
+    for i in order:
+        lo, hi = 0, c[i]                    # feasible at hi; find the least feasible value
+        while lo < hi:
+            mid = (lo + hi) // 2
+            trial = c[:i] + [mid] + c[i + 1:]
+            if feasible(tuple(trial)):
+                hi = mid
+            else:
+                lo = mid + 1
+        c[i] = hi
+    return tuple(c)
+
+
+def _least_sum_search(key, feasible, violation, n, max_order, incumbent, out_of_time):
+    """Exact best-first search for the least-key feasible ``c`` (see the module docstring).
+
+    Used only if the feasible set has two different minimal elements; returns
+    ``incumbent`` when the time budget runs out.
+    """
     c0 = (0,) * n
     heap = [(key(c0), c0)]
     seen = {c0}
-    pruned = False
-    best: tuple[int, ...] | None = None
+    limit = key(incumbent)
     while heap:
-        if time.perf_counter() - start > seconds:
-            raise BudgetExceededError(f"the differentiation plan search exceeded {seconds:g} s",
-                                      where=f"MSO {{{', '.join(eqs)}}}",
-                                      fix="raise the time budget")
-        _k, c = heapq.heappop(heap)
+        k, c = heapq.heappop(heap)
+        if k >= limit or out_of_time():
+            return incumbent
         if feasible(c):
-            best = c
-            break
+            return c
         v = violation(c)
         if v is not None:
             top, others = v
@@ -164,20 +228,10 @@ def differentiation_plan(ds: DifferentialStructure, equations: Sequence[str], *,
         else:
             children = [c[:i] + (c[i] + 1,) + c[i + 1:] for i in range(n)]
         for child in children:
-            if max(child) > max_order:
-                pruned = True
-                continue
-            if child not in seen:
+            if max(child) <= max_order and child not in seen:
                 seen.add(child)
                 heapq.heappush(heap, (key(child), child))
-    if best is None:
-        if pruned:
-            raise BudgetExceededError(
-                f"no differentiation plan with at most {max_order} derivatives of each equation",
-                where=f"MSO {{{', '.join(eqs)}}}", fix="raise the prolongation order budget (max_order)")
-        raise StructuralError("no differentiation plan exists", where=f"MSO {{{', '.join(eqs)}}}",
-                              fix="check the model structure")  # pragma: no cover - excluded by theory
-    return _extract(sub, eqs, best)
+    return incumbent
 
 
 def _extract(sub: DifferentialStructure, eqs: list[str], c: tuple[int, ...]) -> DifferentiationPlan:
@@ -185,11 +239,19 @@ def _extract(sub: DifferentialStructure, eqs: list[str], c: tuple[int, ...]) -> 
     nodes, jet_list, adj = prolong(sub, {e: range(c[i] + 1) for i, e in enumerate(eqs)})
     over_e, over_v = over_determined(adj, range(len(nodes)))
     chosen = sorted(over_e)
-    if len(over_e) - len(over_v) > 1:
-        alg = Structure(tuple(str(i) for i in range(len(nodes))), tuple(str(j) for j in range(len(jet_list))),
-                        tuple(frozenset(r) for r in adj))
-        msos = [sorted(int(q) for q in m) for m in find_msos(alg, [str(i) for i in chosen], seconds=30.0)]
-        chosen = min(msos, key=lambda m: (len(m), m))
+    top = {q for q, (e, k) in enumerate(nodes) if k == c[eqs.index(e)]}
+    # redundancy above one: drop non-top derivatives (lowest first) until one MSO is left; every
+    # algebraic MSO of P(c) contains all top derivatives, as c is minimal
+    while len(over_e) - len(over_v) > 1:
+        for q in sorted((q for q in chosen if q not in top), key=lambda q: (nodes[q][1], q)):
+            sub_e, sub_v = over_determined(adj, [p for p in chosen if p != q])
+            if sub_e and top <= sub_e:
+                over_e, over_v = sub_e, sub_v
+                chosen = sorted(over_e)
+                break
+        else:  # pragma: no cover - excluded by minimality of c
+            raise StructuralError("internal error: no algebraic MSO found in the prolongation",
+                                  where=f"MSO {{{', '.join(eqs)}}}", fix="report this model")
     jets: dict[str, list[int]] = {}
     for q in chosen:
         e, k = nodes[q]

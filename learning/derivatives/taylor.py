@@ -55,19 +55,22 @@ class TaylorEngine(DerivativeEngine):
     name = "taylor"
 
     def derivatives(self, net, x, time_col, order):
-        n_in = x.shape[-1]
-        series = [x]
-        if order >= 1:
-            seed = torch.zeros(n_in, dtype=x.dtype, device=x.device)
-            seed[time_col] = 1.0
-            series.append(seed.expand_as(x))
         layers = net.layers()
-        for li, (w, b) in enumerate(layers):
-            if li == 0 and order >= 1:
-                # the input series is x0 + h*e_time: coefficient 1 is one row of W, the same for every point
-                h = [torch.baddbmm(b, x, w), w[:, time_col:time_col + 1, :].expand(-1, x.shape[1], -1)]
-            else:
-                h = [torch.baddbmm(b, series[0], w)] + [torch.bmm(s, w) for s in series[1:]]
-            h += [torch.zeros_like(h[0])] * (order + 1 - len(h))
-            series = tanh_series(h) if li < len(layers) - 1 else h
-        return torch.stack([s * math.factorial(k) for k, s in enumerate(series)])
+        S, M, _ = x.shape
+        w0, b0 = layers[0]
+        h0 = torch.baddbmm(b0, x, w0)
+        if order == 0:
+            h = h0.unsqueeze(0)
+        else:
+            # the input series is x + h*e_time: coefficient 1 is one row of W, the same for every point
+            h1 = w0[:, time_col:time_col + 1, :].expand(S, M, -1)
+            zeros = [torch.zeros_like(h0)] * (order - 1)
+            h = torch.stack([h0, h1, *zeros])
+        for li in range(1, len(layers)):
+            series = tanh_series(list(h.unbind(0)))
+            w, b = layers[li]
+            # one batched matmul for all coefficients: (q+1, S, M, a) @ (S, a, b)
+            h = torch.matmul(torch.stack(series), w)
+            h = torch.cat([h[:1] + b, h[1:]]) if order else h + b
+        fact = torch.tensor([math.factorial(k) for k in range(order + 1)], dtype=x.dtype, device=x.device)
+        return h * fact.view(-1, 1, 1, 1)

@@ -106,3 +106,14 @@ def test_bad_relations_are_clear_errors(friction, text, match):
         verify(friction, text)
     assert exc.value.where == "--arr"
     assert exc.value.fix
+
+
+SQUARED_33 = ("Ke*y1 - b1*(U - R*y1 - L*der(y1))/Ke - J1*(der(U) - R*der(y1) - L*der(y1, 2))/Ke "
+              "- r1*alpha*(r1*(U - R*y1 - L*der(y1))/Ke - r2*y2)^2")
+SQUARED_34 = "-b2*y2 - J2*der(y2) + r2*alpha*(r1*(U - R*y1 - L*der(y1))/Ke - r2*y2)^2"
+
+
+@pytest.mark.parametrize("rel", [SQUARED_33, SQUARED_34])
+def test_squared_law_counterparts_hold_for_the_squared_law_only(friction, linear, rel):
+    assert verify(friction, rel).holds
+    assert not verify(linear, rel).holds

@@ -12,7 +12,7 @@ import pytest
 from rpinn.elimination.errors import DataError, TrainingError
 from rpinn.learning import FitConfig, fit, paper
 
-from .conftest import TRUE_A, TRUE_B, lag_bundle, lag_data
+from learning_fixtures import TRUE_A, TRUE_B, lag_bundle, lag_data
 
 SMALL = dict(hidden=(16, 16), warmup_epochs=20, warmup_lbfgs=100, epochs=10, lbfgs_iters=200, batch_size=128)
 
@@ -85,7 +85,7 @@ def test_bad_data_errors(bundle):
     with pytest.raises(DataError, match="not strictly increasing"):
         fit(bundle, d, FitConfig(**SMALL))
     d = lag_data(jump=0.01)
-    with pytest.raises(DataError, match="segment 0 .* only 2 samples"):
+    with pytest.raises(DataError, match="segment 0 .* only 3 samples"):
         fit(bundle, d, FitConfig(**SMALL))
 
 
@@ -103,12 +103,17 @@ def test_unknown_arr_name(bundle, data):
         fit(bundle, data, FitConfig(arrs=["ARR9"]))
 
 
-def test_divergence_is_a_clear_error_with_last_good_state(bundle, data):
+def test_divergence_is_a_clear_error_with_last_good_state(data):
+    from rpinn.elimination import ast as A
+    b = lag_bundle()
+    # a relation that overflows float64 in the joint stage: (1e10 * y)^40 * a
+    b.arrs[0].expr = A.add(b.arrs[0].expr, A.mul(A.par("a"), A.pow_(A.mul(A.const("big"), A.sig("y", 0)), 40)))
+    b.constants["big"] = 1e10
     with pytest.raises(TrainingError, match="loss (is not finite|grew)") as info:
-        fit(bundle, data, FitConfig(**{**SMALL, "varpro": False, "lr": 1e9, "warmup_epochs": 0,
-                                       "warmup_lbfgs": 0, "epochs": 50}))
-    assert "last good state" in str(info.value)
-    assert set(info.value.last_good) == {"a", "b"}
+        fit(b, data, FitConfig(**{**SMALL, "varpro": False, "arr_scale": "none"}))
+    assert "last good state" in str(info.value) and "joint" in str(info.value)
+    assert info.value.last_good == {"a": 1.0, "b": 1.0}
+    assert info.value.result.epochs == SMALL["warmup_epochs"] + 4     # warm-up epochs were kept
 
 
 def test_import_does_not_load_sympy():

@@ -38,7 +38,11 @@ def test_order_overflow(ring):
 def test_primitive_removes_parameter_content(ring):
     p = constant("p")
     f = ring.from_sympy(sp.expand((p ** 2 + 1) * 6 * (jet("x") - p * jet("y"))))
-    assert sp.expand(ring.to_sympy(ring.primitive(f)) - (jet("x") - p * jet("y"))) == 0
+    assert sp.expand(ring.to_sympy(ring.primitive(f, full=True)) - (jet("x") - p * jet("y"))) == 0
+    # the cheap default removes the integer and the monomial content only
+    g = ring.from_sympy(sp.expand(6 * p ** 2 * (jet("x") - p * jet("y"))))
+    assert sp.expand(ring.to_sympy(ring.primitive(g)) - (jet("x") - p * jet("y"))) == 0
+    assert len(ring.primitive(f)) == 4
 
 
 def test_ranking_is_orderly_inside_blocks_and_eliminating_between(ring):

@@ -53,10 +53,21 @@ def test_nonuniform_path_equals_savgol_on_a_uniform_grid(rng):
     t = np.linspace(0, 1, 500)
     x = np.sin(7 * t) + rng.normal(0, 0.01, t.size)
     uni = K.savgol_uniform(x, t[1] - t[0], 31, 4, 2)
-    starts, w = K.local_poly_design(t, 31, 4, 2, chunk=97)
-    non = K.local_poly_apply(x, starts, w)
+    jets, cov = K.local_poly_jets(t, {"x": x}, {"x": 2}, 31, 4, chunk=97)
     for k in range(3):
-        np.testing.assert_allclose(non[k], uni[k], rtol=1e-7, atol=1e-7 * np.max(np.abs(uni[k])))
+        np.testing.assert_allclose(jets[("x", k)], uni[k], rtol=1e-7, atol=1e-7 * np.max(np.abs(uni[k])))
+    # the unit-noise covariance of the centre estimates: per sample = the uniform (Savitzky-Golay) one
+    cov_uni = K.savgol_unit_covariance(t, 31, 4, 2)
+    d = np.sqrt(np.diag(cov_uni))
+    np.testing.assert_allclose(cov[15:-15] / np.outer(d, d), np.broadcast_to(cov_uni / np.outer(d, d),
+                               cov[15:-15].shape), rtol=1e-6, atol=1e-9)
+    # and it is the variance of the estimate: Monte Carlo check at the centre
+    noise = rng.normal(size=(4000, 31))
+    w = K.savgol_uniform(np.eye(31)[15], 1.0, 31, 4, 2)  # impulse response = weights (uniform, h = 1)
+    h = t[1] - t[0]
+    est = noise @ np.array([K.savgol_uniform(np.eye(31)[j], h, 31, 4, 2)[:, 15] for j in range(31)])
+    np.testing.assert_allclose(np.var(est, axis=0), np.diag(cov_uni), rtol=0.1)
+    assert w.shape == (3, 31)
 
 
 def test_nonuniform_grid_is_fitted_in_its_own_abscissae(rng):

@@ -57,16 +57,18 @@ def test_wrong_parameter_gives_the_predicted_residual():
 
 
 def test_friction_noise_free_residuals_vanish(friction_bundle, simulate_friction):
-    """On the simulator's noise-free friction drive, every ARR is ~0 away from input jumps, far
-    below the residual level that 50 dB measurement noise causes."""
-    gen = ResidualGenerator(friction_bundle)
+    """On the simulator's noise-free friction drive (RK4, dt = 1e-4), every ARR is ~0 away from the
+    input jumps: with a short window (little smoothing bias) the peak is ~1e-7..1e-6 (measured
+    4e-8, 1e-7, 7e-7) while the ARR terms are O(1..100) and 50 dB noise gives residuals > 1e-2."""
+    gen = ResidualGenerator(friction_bundle, differentiator=SavitzkyGolay(window=51, degree=4))
     clean = gen.evaluate(as_columns(simulate_friction(seed=0, snr_db=float("inf"))))  # inf: no noise
     noisy = gen.evaluate(as_columns(simulate_friction(seed=0, snr_db=50.0)))
     for name in gen.names:
         v = clean.valid[name]
         peak_clean = np.max(np.abs(clean.values[name][v]))
         peak_noisy = np.max(np.abs(noisy.values[name][v]))
-        assert peak_clean < 1e-2 * peak_noisy, (name, peak_clean, peak_noisy)
+        assert peak_clean < 1e-5, (name, peak_clean)
+        assert peak_clean < 1e-3 * peak_noisy, (name, peak_clean, peak_noisy)
 
 
 def test_masking_around_jumps_and_edges():
@@ -149,3 +151,21 @@ def test_parameters_from_learn_result(tmp_path):
         parameters_from_result(str(p))
     with pytest.raises(FormatError, match="file not found"):
         parameters_from_result(str(tmp_path / "none.json"))
+
+
+def test_nonuniform_sampling_residuals_and_normalisation(rng):
+    """Jittered time stamps: local fits in the true abscissae keep the exact relation ~0, and the
+    normalised residual of noisy data has unit-order spread (its scale is the predicted noise)."""
+    t = np.sort(rng.uniform(0.0, 4.0, 3000))
+    a, b = 2.0, 0.5
+    y = np.sin(5 * t) + 0.3 * np.cos(2 * t)
+    u = (5 * np.cos(5 * t) - 0.6 * np.sin(2 * t) + a * y) / b
+    gen = ResidualGenerator(first_order_bundle(), differentiator=SavitzkyGolay(window=41, degree=4))
+    res = gen.evaluate({"t": t, "y": y, "u": u, "jump_times": []})
+    v = res.valid["ARR1"]
+    assert np.max(np.abs(res.values["ARR1"][v])) < 1e-4
+    noisy = gen.evaluate({"t": t, "y": y + rng.normal(0, 1e-3, t.size), "u": u + rng.normal(0, 1e-2, t.size),
+                          "jump_times": []})
+    z = noisy.statistic("ARR1")[v]
+    assert noisy.normalised and 0.7 < np.std(z) < 1.3  # first-order noise model is exact for a linear ARR
+    assert noisy.noise["y"] == pytest.approx(1e-3, rel=0.2) and noisy.noise["u"] == pytest.approx(1e-2, rel=0.2)

@@ -135,3 +135,32 @@ def test_driven_algebraic_variable_is_recorded():
     r = simulate("three_tank", snr_db=float("inf"))
     assert np.array_equal(r.clean["q0"], r.outputs["y3"])        # y3 = q0, no noise
     assert list(r.inputs) == [] and r.jump_times == {}
+
+
+NONLINEAR_LOOP = """
+name: loop
+states: [x]
+algebraic: [z1, z2]
+inputs: [u]
+outputs: {y: z1}
+equations:
+  e1: der(x) = -x + u
+  e2: z1 + z2^3 = x + 2
+  e3: z1*z2 = 1
+simulation: {dt: 0.01, t_end: 1, inputs: {u: 0.5}, initial: {x: 0, z1: 1, z2: 1}}
+"""
+
+
+def test_nonlinear_algebraic_loop_uses_multivariate_newton():
+    m = load_model(NONLINEAR_LOOP)
+    assert [b.method for b in compile_model(m).blocks] == ["explicit", "newton"]
+    r = simulate(m, snr_db=float("inf"))
+    z1, z2, x = r.clean["z1"], r.clean["z2"], r.clean["x"]
+    assert np.allclose(z1 + z2 ** 3, x + 2, atol=1e-10) and np.allclose(z1 * z2, 1, atol=1e-10)
+    assert z2[-1] > 1          # followed the branch through (1, 1) as x rises
+
+
+def test_nonlinear_loop_needs_a_starting_point():
+    m = load_model(NONLINEAR_LOOP.replace(", initial: {x: 0, z1: 1, z2: 1}", ""))
+    with pytest.raises(SimulationError, match=r"equations e2, e3 are nonlinear in z2, z1 jointly.*declare simulation.initial values for z2, z1"):
+        simulate(m)

@@ -138,3 +138,15 @@ def test_bad_input_specs_are_named(model, spec, message):
     with pytest.raises(SimulationError, match=message) as info:
         make_signal(model, "U", spec, Grid(1e-3, 100), rng())
     assert "simulation.inputs.U" in str(info.value)
+
+
+def test_csv_input_path_is_relative_to_the_model_file(tmp_path, monkeypatch):
+    from rpinn.elimination.model import load_model
+    from rpinn.elimination.simulation import simulate
+    (tmp_path / "u.csv").write_text("t,u\n0,1\n10,1\n")
+    (tmp_path / "m.yaml").write_text("name: lag\nstates: [x]\ninputs: [u]\noutputs: {y: x}\nequations:\n"
+                                     "  e1: der(x) = -x + u\nsimulation: {dt: 0.01, t_end: 1, "
+                                     "inputs: {u: {kind: csv, file: u.csv}}}\n")
+    monkeypatch.chdir("/")
+    r = simulate(load_model(str(tmp_path / "m.yaml")), snr_db=float("inf"))
+    assert np.allclose(r.clean["x"], 1 - np.exp(-r.t), atol=1e-9)

@@ -77,3 +77,14 @@ def test_falling_input_leaves_the_friction_valid_region():
     falling = {"U": {"kind": "steps", "levels": [2, 24], "hold": [0.08, 0.2], "order": "falling"}}
     with pytest.raises(SimulationError, match=r"leaves the model's valid region \(r1\*w1 - r2\*w2 >= 0\) at t = "):
         simulate("friction", inputs=falling)
+
+
+def test_scipy_has_an_evaluation_budget_and_checks_its_method():
+    from rpinn.systems import load
+    m = load("friction")
+    m.simulation = {**m.simulation, "scipy": {"max_evaluations": 50}}
+    with pytest.raises(SimulationError, match=r"used up its budget of right-hand-side evaluations"):
+        simulate(m, solver="scipy", t_end=0.01)
+    m.simulation = {**m.simulation, "scipy": {"method": "Euler"}}
+    with pytest.raises(SimulationError, match=r"simulation.scipy.method: unknown solve_ivp method 'Euler'"):
+        simulate(m, solver="scipy")

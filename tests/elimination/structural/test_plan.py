@@ -1,6 +1,7 @@
 """Differentiation plans: worked examples, exactness against brute force, invariants."""
 from __future__ import annotations
 
+from itertools import product
 
 import networkx as nx
 import pytest
@@ -99,8 +100,13 @@ def check_least_and_consistent(ds):
         eqs = [e for e in ds.equations if e in mso]
         plan = differentiation_plan(ds, eqs)
         assert is_plan(ds, eqs, plan)
+        assert differentiation_plan(ds, eqs, exact=True) == plan   # the exact search agrees
         c = tuple(plan.equation_orders[e] for e in eqs)
         total = sum(c)
+        if len(eqs) <= 5:                 # c is the componentwise minimum of the feasible set
+            for d in product(range(max(c) + 2), repeat=len(eqs)):
+                if feasible_nx(ds, eqs, d):
+                    assert all(a <= b for a, b in zip(c, d)), (c, d)
         assert feasible_nx(ds, eqs, c)
         assume(total <= 8)
         for t in range(total):            # nothing cheaper is feasible

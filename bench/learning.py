@@ -1,0 +1,160 @@
+"""Benchmark of the learning backend (issue 5 targets). Prints small tables; not a test.
+
+    .venv/bin/python bench/learning.py            # everything: seeds 0-4 (several minutes)
+    .venv/bin/python bench/learning.py --quick    # seed 0 only, short runs
+
+Sections (all in one process, so ratios are comparable on a noisy machine):
+
+1. derivatives: the paper's network [188,144,64,32,16,8,4,2], 10000 time points, orders 2 and 4,
+   derivatives plus the backward pass, Taylor mode vs nested autograd (best of 3), and the ratio;
+2. threads: one full-batch loss+backward of our default R-PINN on 1 vs 2 intra-op threads;
+3. friction drive at 50 dB SNR (the model's default data set, seeds 0-4): R-PINN (our default),
+   state PINN, classical output-error least squares (scipy least_squares over RK4 simulations of
+   the model, clean input), and the seconds per epoch of --paper (500 batches of 200).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+import torch
+
+
+def best_of(fn, n=3):
+    best = float("inf")
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bench_derivatives(quick):
+    from rpinn.learning.derivatives import AutogradEngine, TaylorEngine
+    from rpinn.learning.network import PAPER_HIDDEN, BatchedMLP
+    torch.set_num_threads(1)
+    n = 2000 if quick else 10000
+    g = torch.Generator().manual_seed(0)
+    rows = []
+    for dtype in (torch.float32, torch.float64):
+        net = BatchedMLP(2, PAPER_HIDDEN, 2, 1, dtype=dtype, generator=g)
+        x = torch.rand(1, n, 2, dtype=dtype, generator=g)
+        for q in (2, 4):
+            times = {}
+            for eng in (TaylorEngine(), AutogradEngine()):
+                def step():
+                    net.zero_grad(set_to_none=True)
+                    (eng.derivatives(net, x, 1, q)[q] ** 2).mean().backward()
+                step()
+                times[eng.name] = best_of(step)
+            rows.append((str(dtype).split(".")[-1], q, times["taylor"], times["autograd"],
+                         times["autograd"] / times["taylor"]))
+    print(f"\n## Derivatives + backward, paper network, {n} points, 1 thread")
+    print(f"{'dtype':8s} {'order':>5s} {'taylor s':>9s} {'autograd s':>10s} {'ratio':>6s}")
+    for r in rows:
+        print(f"{r[0]:8s} {r[1]:5d} {r[2]:9.3f} {r[3]:10.3f} {r[4]:6.2f}")
+
+
+def friction_inputs():
+    from rpinn.systems import load
+    model = load("friction")
+    try:
+        from rpinn.elimination.derive import derive
+        bundle = derive(model)
+    except ImportError:
+        from rpinn.elimination.ast import ArrBundle
+        bundle = ArrBundle.from_json(open(sys.argv[sys.argv.index("--bundle") + 1]).read())
+    return model, bundle
+
+
+def bench_threads(bundle, data):
+    from rpinn.learning import FitConfig, fit
+    out = {}
+    for th in (1, 2):
+        cfg = FitConfig(threads=th, warmup_epochs=0, warmup_lbfgs=0, epochs=0, lbfgs_iters=25)
+        t0 = time.perf_counter()
+        fit(bundle, data, cfg)
+        out[th] = time.perf_counter() - t0
+    print("\n## Threads: 25 full-batch L-BFGS iterations of the default R-PINN (friction, 10000 points)")
+    print(f"1 thread {out[1]:.2f} s   2 threads {out[2]:.2f} s   ratio 2/1 = {out[2] / out[1]:.2f}")
+
+
+def output_error(model, data, seed):
+    """Classical reference: least squares on simulated outputs, parameters in log scale."""
+    from scipy.optimize import least_squares
+
+    from rpinn.elimination.errors import RpinnError
+    from rpinn.elimination.simulation import simulate
+    names = list(model.parameters)
+    guess = np.array([model.parameters[n].guess for n in names])
+    outs = list(model.outputs)
+    std = {o: np.std(data.outputs[o]) for o in outs}
+    noise_free = {s: None for s in list(model.inputs) + outs}
+
+    def resid(logp):
+        try:
+            sim = simulate(model, seed=seed, snr_db=noise_free, parameters=dict(zip(names, guess * np.exp(logp))))
+        except RpinnError:
+            return np.full(len(outs) * len(data.t), 1e3)
+        return np.concatenate([(sim.outputs[o] - data.outputs[o]) / std[o] for o in outs])
+
+    t0 = time.perf_counter()
+    sol = least_squares(resid, np.zeros(len(names)), method="trf", x_scale=1.0, diff_step=1e-6)
+    return dict(zip(names, guess * np.exp(sol.x))), time.perf_counter() - t0
+
+
+def bench_friction(model, bundle, seeds, quick):
+    from rpinn.elimination.simulation import simulate
+    from rpinn.learning import FitConfig, fit, paper
+    true = model.true_parameters()
+    rows = []
+    for seed in seeds:
+        data = simulate(model, seed=seed)
+        for method in ("rpinn", "state-pinn"):
+            r = fit(bundle, data, FitConfig(method=method, seed=seed, max_seconds=120 if quick else 600))
+            rows.append((method, seed, r.estimates, r.seconds))
+        est, sec = output_error(model, data, seed)
+        rows.append(("output-error LS", seed, est, sec))
+    data = simulate(model, seed=seeds[0])
+    r = fit(bundle, data, paper(epochs=1, batches_per_epoch=50 if quick else 500))
+    per_epoch = r.seconds * (500 / (50 if quick else 500))
+    print("\n## Friction drive, 50 dB SNR, default data set (errors in %)")
+    names = list(true)
+    print(f"{'method':18s} {'seed':>4s} " + " ".join(f"{n + ' %':>10s}" for n in names) + f" {'seconds':>8s}")
+    for m, s, est, sec in rows:
+        errs = [100 * abs(est[n] - true[n]) / abs(true[n]) for n in names]
+        print(f"{m:18s} {s:4d} " + " ".join(f"{e:10.3f}" for e in errs) + f" {sec:8.1f}")
+    for m in ("rpinn", "state-pinn", "output-error LS"):
+        sel = [r for r in rows if r[0] == m]
+        worst = [max(100 * abs(r[2][n] - true[n]) / abs(true[n]) for r in sel) for n in names]
+        print(f"{m:18s} worst over seeds: " + ", ".join(f"{n} {w:.3f} %" for n, w in zip(names, worst))
+              + f"; max {max(r[3] for r in sel):.1f} s")
+    print(f"--paper: {per_epoch:.1f} s per epoch (500 batches of 200; 1000 epochs = {per_epoch * 1000 / 3600:.1f} h)")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--seeds", default=None, help="e.g. 0,1,2 (default 0-4, --quick: 0)")
+    ap.add_argument("--skip", default="", help="comma list of sections to skip: derivatives,threads,friction")
+    ap.add_argument("--bundle", default=None, help="ARR bundle JSON (only if derive() is unavailable)")
+    a = ap.parse_args()
+    skip = set(filter(None, a.skip.split(",")))
+    seeds = [int(s) for s in a.seeds.split(",")] if a.seeds else ([0] if a.quick else [0, 1, 2, 3, 4])
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads available")
+    if "derivatives" not in skip:
+        bench_derivatives(a.quick)
+    if skip >= {"threads", "friction"}:
+        return
+    from rpinn.elimination.simulation import simulate
+    model, bundle = friction_inputs()
+    if "threads" not in skip:
+        bench_threads(bundle, simulate(model, seed=0))
+    if "friction" not in skip:
+        bench_friction(model, bundle, seeds, a.quick)
+
+
+if __name__ == "__main__":
+    main()
