@@ -18,6 +18,7 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/rpinn structure friction
 	$(BIN)/rpinn derive friction
+	$(BIN)/rpinn learn systems/friction.yaml
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

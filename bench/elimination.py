@@ -170,17 +170,21 @@ def fmt_time(status, dt):
     return f"{status:>9}"
 
 
-def default_method() -> str:
+def default_methods() -> tuple[str, str]:
+    """(default per-MSO method, default whole-model method) of ``rpinn derive``."""
+    per_mso, whole = "ritt", "ritt"
     try:
-        spec = importlib.util.find_spec("rpinn.elimination.derive")
-        if spec is not None:
-            mod = importlib.import_module("rpinn.elimination.derive")
-            name = getattr(mod, "DEFAULT_METHOD", None)
-            if name in REGISTRY:
-                return name
-    except Exception:  # noqa: BLE001
+        mod = importlib.import_module("rpinn.elimination.derive")
+        name = getattr(mod, "DEFAULT_METHOD", None)
+        if name in REGISTRY:
+            per_mso = name
+        for cand in getattr(mod, "DEFAULT_WHOLE_MODEL", ()):
+            if cand in REGISTRY and REGISTRY[cand].whole_model:
+                whole = cand
+                break
+    except Exception:  # noqa: BLE001 - derive.py not present: the benchmark still runs
         pass
-    return "ritt"
+    return per_mso, whole
 
 
 def main(argv=None):
@@ -192,7 +196,7 @@ def main(argv=None):
     ap.add_argument("--whole-only", action="store_true", help="only whole-model problems")
     args = ap.parse_args(argv)
     has_da = da_oracle.available()
-    default = default_method()
+    default = default_methods()
     summary: dict[str, dict[str, list]] = {}
     t_start = time.perf_counter()
     header = (f"{'model':<16} {'problem':<7} {'method':<11} {'seconds':>9} {'relations (terms)':<22} "
@@ -245,7 +249,8 @@ def main(argv=None):
             cell = f"{mname} {max(times):.2f}s" if times and not failed else f"{mname} " + ",".join(failed)[:30]
             cells.append(cell)
         print(f"  {name:<11} " + "; ".join(cells))
-    print(f"default method: {default}; total benchmark time {time.perf_counter() - t_start:.0f} s")
+    print(f"default method: {default[0]} per MSO, {default[1]} for the whole model; "
+          f"total benchmark time {time.perf_counter() - t_start:.0f} s")
 
 
 def _agree(model, ours, theirs):

@@ -11,6 +11,7 @@ Sections (all in one process, so ratios are comparable on a noisy machine):
 3. friction drive at 50 dB SNR (the model's default data set, seeds 0-4): R-PINN (our default),
    state PINN, classical output-error least squares (scipy least_squares over RK4 simulations of
    the model, clean input), and the seconds per epoch of --paper (500 batches of 200).
+   Each fit gets ``--budget`` seconds of training (default 120, the issue's target).
 """
 from __future__ import annotations
 
@@ -105,7 +106,7 @@ def output_error(model, data, seed):
     return dict(zip(names, guess * np.exp(sol.x))), time.perf_counter() - t0
 
 
-def bench_friction(model, bundle, seeds, quick):
+def bench_friction(model, bundle, seeds, quick, budget, methods):
     from rpinn.elimination.simulation import simulate
     from rpinn.learning import FitConfig, fit, paper
     true = model.true_parameters()
@@ -113,13 +114,18 @@ def bench_friction(model, bundle, seeds, quick):
     for seed in seeds:
         data = simulate(model, seed=seed)
         for method in ("rpinn", "state-pinn"):
-            r = fit(bundle, data, FitConfig(method=method, seed=seed, max_seconds=120 if quick else 600))
-            rows.append((method, seed, r.estimates, r.seconds))
-        est, sec = output_error(model, data, seed)
-        rows.append(("output-error LS", seed, est, sec))
+            if method in methods:
+                r = fit(bundle, data, FitConfig(method=method, seed=seed, max_seconds=budget))
+                rows.append((method, seed, r.estimates, r.seconds))
+                print(f"  {method} seed {seed}: {r.estimates} in {r.seconds:.1f} s", flush=True)
+        if "oe" in methods:
+            est, sec = output_error(model, data, seed)
+            rows.append(("output-error LS", seed, est, sec))
+            print(f"  output-error seed {seed}: {est} in {sec:.1f} s", flush=True)
     data = simulate(model, seed=seeds[0])
-    r = fit(bundle, data, paper(epochs=1, batches_per_epoch=50 if quick else 500))
-    per_epoch = r.seconds * (500 / (50 if quick else 500))
+    nb = 50 if quick else 500
+    r = fit(bundle, data, paper(epochs=1, batches_per_epoch=nb))
+    per_epoch = r.history["seconds"][-1] * 500 / nb
     print("\n## Friction drive, 50 dB SNR, default data set (errors in %)")
     names = list(true)
     print(f"{'method':18s} {'seed':>4s} " + " ".join(f"{n + ' %':>10s}" for n in names) + f" {'seconds':>8s}")
@@ -128,6 +134,8 @@ def bench_friction(model, bundle, seeds, quick):
         print(f"{m:18s} {s:4d} " + " ".join(f"{e:10.3f}" for e in errs) + f" {sec:8.1f}")
     for m in ("rpinn", "state-pinn", "output-error LS"):
         sel = [r for r in rows if r[0] == m]
+        if not sel:
+            continue
         worst = [max(100 * abs(r[2][n] - true[n]) / abs(true[n]) for r in sel) for n in names]
         print(f"{m:18s} worst over seeds: " + ", ".join(f"{n} {w:.3f} %" for n, w in zip(names, worst))
               + f"; max {max(r[3] for r in sel):.1f} s")
@@ -140,6 +148,8 @@ def main():
     ap.add_argument("--seeds", default=None, help="e.g. 0,1,2 (default 0-4, --quick: 0)")
     ap.add_argument("--skip", default="", help="comma list of sections to skip: derivatives,threads,friction")
     ap.add_argument("--bundle", default=None, help="ARR bundle JSON (only if derive() is unavailable)")
+    ap.add_argument("--budget", type=float, default=120.0, help="training seconds per fit (default 120)")
+    ap.add_argument("--methods", default="rpinn,state-pinn,oe", help="subset of rpinn,state-pinn,oe")
     a = ap.parse_args()
     skip = set(filter(None, a.skip.split(",")))
     seeds = [int(s) for s in a.seeds.split(",")] if a.seeds else ([0] if a.quick else [0, 1, 2, 3, 4])
@@ -153,7 +163,7 @@ def main():
     if "threads" not in skip:
         bench_threads(bundle, simulate(model, seed=0))
     if "friction" not in skip:
-        bench_friction(model, bundle, seeds, a.quick)
+        bench_friction(model, bundle, seeds, a.quick, a.budget, set(a.methods.split(",")))
 
 
 if __name__ == "__main__":

@@ -83,23 +83,27 @@ def main():
     b, origin = bundle()
     gen = ResidualGenerator(b)
     base = {"t": sim.t, "jump_times": sim.jump_times["U"], **sim.inputs, **sim.outputs}
-    jets10k = gen.jets(base)
     reps = -(-n // sim.t.size)
-    jets = {k: np.tile(v, reps)[:n].copy() for k, v in jets10k.items()}
+    jets_of = {}
+    for name in gen.names:  # each ARR's own estimates (the Savitzky-Golay degree follows the ARR's order)
+        jets_of[name] = {k: np.tile(v, reps)[:n].copy() for k, v in gen.jets(base, arr=name).items()}
     values = {**gen.parameters, **b.constants}
 
     print(f"friction drive, {len(gen.names)} ARRs ({origin}), {n:,} samples, best of {args.repeat}")
     print()
-    print(f"{'ARR evaluation (jets given)':<34}{'ops':>5}{'compiled':>14}{'naive numpy':>14}{'ratio':>8}")
+    print(f"{'ARR evaluation (jets given)':<28}{'ops':>11}{'compiled':>14}{'naive numpy':>14}{'ratio':>8}")
     for name in gen.names:
         comp = gen.compiled[name]
+        jets = jets_of[name]
         tc = best(lambda: comp(jets), args.repeat)
         tn = best(lambda: naive(b.arr(name).expr, jets, values), args.repeat)
         ref = naive(b.arr(name).expr, jets, values)
         got = comp(jets)
         assert np.allclose(got, ref, rtol=1e-9, atol=1e-9 * np.max(np.abs(ref))), name
-        print(f"  {name:<32}{comp.program.n_ops:>5}{n / tc:>12.3g}/s{n / tn:>12.3g}/s{tn / tc:>8.1f}")
-    all_c = best(lambda: [c(jets) for c in gen.compiled.values()], args.repeat)
+        label = f"{name} ({len(b.arr(name).expr.get('args', []))} terms)"
+        print(f"  {label:<26}{comp.program.n_ops:>11}"
+              f"{n / tc:>12.3g}/s{n / tn:>12.3g}/s{tn / tc:>8.1f}")
+    all_c = best(lambda: [c(jets_of[k]) for k, c in gen.compiled.items()], args.repeat)
     print(f"  {'all ARRs together':<37}{n / all_c:>12.3g}/s")
 
     print()
@@ -108,7 +112,7 @@ def main():
     cov = {x: np.eye(max(gen.orders.values()) + 1) for x in gen.orders}
     for name in gen.names:
         parts = gen.partials[name]
-        tp = best(lambda: K.residual_scale({j: p(jets) for j, p in parts.items()}, sig, cov), args.repeat)
+        tp = best(lambda: K.residual_scale({j: p(jets_of[name]) for j, p in parts.items()}, sig, cov), args.repeat)
         print(f"  {name + f' ({len(parts)} partials)':<37}{n / tp:>12.3g}/s")
 
     print()

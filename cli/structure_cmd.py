@@ -29,6 +29,8 @@ def render_text(report) -> str:
     if not report.msos:
         lines.append("no redundancy: the model has no over-determined part, so no ARR (and no MSO) exists; "
                      "add sensors (outputs) to obtain redundancy")
+        if report.faults is not None:
+            lines.append(f"undetectable faults: {', '.join(report.faults.undetectable)}")
         return "\n".join(lines) + "\n"
     lines.append(f"MSO sets: {len(report.msos)}")
     for m in report.msos:

@@ -55,7 +55,7 @@ def canonical(expr: sp.Expr, signals: frozenset[str] | set[str]) -> sp.Expr:
     else:
         full = sp.Poly(expr, *syms)
     _c, full = full.primitive()
-    lc = full.coeffs(order="lex")[0]
+    lc = full.coeffs()[0]  # Poly terms are in lex order; order="lex" breaks on univariate polys (sympy 1.14)
     if lc < 0:
         full = -full
     return sp.expand(full.as_expr())

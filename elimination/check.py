@@ -33,8 +33,6 @@ from .model import Model
 
 #: relative size below which a value counts as zero (50-digit samples)
 ZERO = 1e-25
-#: relative size above which a perturbed relation counts as non-zero
-NONZERO = 1e-10
 #: relative size of the parameter perturbation in the sensitivity test
 PERTURB = sp.Rational(1, 7)
 
@@ -88,14 +86,14 @@ def _solve_level(eqs: list[sp.Expr], unknowns: list[sp.Symbol], rng: random.Rand
         if A.det() == 0:
             raise fail
         sol = A.LUsolve(b)
-        return dict(zip(unknowns, sol))
+        return {u: (v if v.is_Rational else sp.N(sp.expand(v), 50)) for u, v in zip(unknowns, sol)}
     for attempt in range(12):
         start = [_draw(rng) + (sp.I * _draw(rng) if attempt >= 6 else 0) for _ in unknowns]
         try:
             sol = sp.nsolve(eqs, unknowns, start, prec=50, verify=True)
         except (ValueError, ZeroDivisionError, TypeError):
             continue
-        return {u: sol[i] for i, u in enumerate(unknowns)}
+        return {u: sp.N(sol[i], 50) for i, u in enumerate(unknowns)}
     raise fail
 
 
@@ -178,15 +176,30 @@ def sample_jets(model: Model, orders: dict[str, int], seed: int = 0) -> dict[sp.
     return vals
 
 
-def _relative(expr_terms: tuple[sp.Expr, ...], vals: dict) -> float:
+def _evaluate(expr_terms: tuple[sp.Expr, ...], vals: dict) -> tuple[bool, float]:
+    """``(is zero, |Σ terms| / Σ |terms|)`` at ``vals``.
+
+    With exact rational values "zero" is exact; with 50-digit values it is a
+    relative size below :data:`ZERO`.
+    """
     values = [t.xreplace(vals) for t in expr_terms]
     total = sp.Add(*values)
-    scale = sum(abs(sp.N(v, 50)) for v in values)
     if total == 0:
-        return 0.0
-    if scale == 0:
-        return float("inf")
-    return float(abs(sp.N(total, 50)) / scale)
+        return True, 0.0
+    scale = sum(abs(sp.N(v, 50)) for v in values)
+    rel = float("inf") if scale == 0 else float(abs(sp.N(total, 50)) / scale)
+    if total.is_Rational:
+        return False, rel
+    return rel <= ZERO, rel
+
+
+def _relative(expr_terms: tuple[sp.Expr, ...], vals: dict) -> float:
+    """Relative size of the relation at ``vals`` (0.0 exactly when it vanishes exactly)."""
+    return _evaluate(expr_terms, vals)[1]
+
+
+def _is_zero(expr_terms: tuple[sp.Expr, ...], vals: dict) -> bool:
+    return _evaluate(expr_terms, vals)[0]
 
 
 def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> CheckResult:
@@ -209,13 +222,14 @@ def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> 
     terms = sp.Add.make_args(expr)
     orders = jets_in(expr, frozenset(model.signals))
     params = sorted(s.name for s in expr.free_symbols if s.name in model.parameters)
-    residuals, witness = [], None
+    residuals, witness, holds = [], None, True
     sensitive = {p: False for p in params}
     for i in range(points):
         vals = sample_jets(model, orders, seed + i)
-        rel = _relative(terms, vals)
+        zero, rel = _evaluate(terms, vals)
         residuals.append(rel)
-        if rel > ZERO and witness is None:
+        holds = holds and zero
+        if not zero and witness is None:
             names = {jet(n, k) for n, top in orders.items() for k in range(top + 1)} | \
                 {constant(p) for p in params}
             witness = {s.name: float(sp.N(vals[s], 17)) for s in sorted(names, key=lambda s: s.name)
@@ -224,8 +238,8 @@ def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> 
             if not sensitive[p]:
                 moved = dict(vals)
                 moved[constant(p)] = vals[constant(p)] * (1 + PERTURB)
-                sensitive[p] = _relative(terms, moved) > NONZERO
-    return CheckResult(holds=all(r <= ZERO for r in residuals), residuals=tuple(residuals),
+                sensitive[p] = not _is_zero(terms, moved)
+    return CheckResult(holds=holds, residuals=tuple(residuals),
                        sensitive=sensitive, witness=witness)
 
 

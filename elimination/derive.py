@@ -19,9 +19,10 @@ from .methods._system import relation_size
 from .model import Model
 from .to_ast import model_section, to_node
 
-#: default per-MSO method: the fastest reliable one on the bundled systems
-#: (``bench/derive_methods.py``: groebner 0.4 s, ritt 0.9 s, derivation 2.7 s
-#: for all six ARRs of the friction drive; all three agree on every MSO)
+#: default per-MSO method: the fastest reliable one on the bundled systems. All three
+#: agree on every MSO; ``bench/derive_methods.py`` (all MSOs, best of 3, loaded 2-core
+#: machine): groebner fastest on friction_linear, three_tank, two_compartment; on the
+#: friction drive derivation 0.78 s, groebner 0.85 s, ritt 0.69 s (docs/algorithms.md)
 DEFAULT_METHOD = "groebner"
 #: default whole-model method, in order of preference (complete io-equations first)
 DEFAULT_WHOLE_MODEL = ("ritt", "groebner")

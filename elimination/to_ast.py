@@ -36,7 +36,7 @@ def to_node(expr: sp.Expr, model: Model) -> A.Node:
         return A.num(Fraction(str(sp.Rational(expr))))
     poly = sp.Poly(expr, *syms)
     terms = []
-    for monom, coeff in poly.terms(order="lex"):
+    for monom, coeff in poly.terms():  # lex (Poly default); order="lex" breaks on univariate polys (sympy 1.14)
         c = sp.Rational(coeff)
         factors = []
         for s, e in zip(syms, monom):

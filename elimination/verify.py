@@ -117,7 +117,16 @@ def verify(model: Model, text: str | sp.Expr, *, budget: Budget = Budget(), seed
 
     if expr == 0:
         return Verdict(True, expr, remainder, io_eqs, (), notes=("the relation is identically zero",))
-    residuals, witness, value = _numeric(model, expr, seed, points)
+    try:
+        residuals, witness, value = _numeric(model, expr, seed, points)
+    except EliminationError as exc:  # the model's trajectories cannot be sampled (e.g. high index)
+        if exact_holds:
+            return Verdict(True, expr, remainder, io_eqs, (),
+                           notes=(f"numeric cross-check unavailable: {exc.what}",))
+        raise EliminationError(
+            f"the relation does not reduce to zero modulo the characteristic set, but no witness point "
+            f"can be computed: {exc.what}", where=f"verify on {model.name}",
+            fix=exc.fix or "check the relation by hand") from None
     numeric_holds = witness is None
     if exact_holds and numeric_holds:
         return Verdict(True, expr, remainder, io_eqs, residuals)

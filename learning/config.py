@@ -45,7 +45,7 @@ class FitConfig:
     time_only: bool = True
     engine: str = "taylor"
     dtype: str = "float64"
-    warmup_epochs: int = 150
+    warmup_epochs: int = 60
     warmup_lbfgs: int = 300
     epochs: int = 0
     batch_size: int = 1024

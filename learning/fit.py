@@ -184,7 +184,7 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
         if use_varpro:
             jets, _ = jets_at(full[0])
             state["values"] = loss_r.solve(jets, full[2])
-        if config.arr_scale == "balanced":
+        if config.arr_scale == "balanced" and use_varpro:   # needs the least-squares parameters; else "data"
             jets, pred0 = jets_at(full[0])
             target = float(data_loss(pred0, full[0], full[1]).detach()) * config.extra.get("balance", 1.0)
             loss_r.set_residual_scales({n: v[:, lay.colloc] for n, v in jets.items()}, current_params(), target)

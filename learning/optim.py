@@ -3,7 +3,7 @@
 Adam on mini-batches, then full-batch L-BFGS (strong Wolfe line search);
 early stop when the epoch loss plateaus (relative change below ``tol`` for
 ``patience`` epochs); a NaN/inf loss or a loss ``DIVERGE`` times above the best
-one stops training with a :class:`TrainingError` whose ``result`` attribute is
+one of the same stage stops training with a :class:`TrainingError` whose ``result`` attribute is
 filled by the caller from the last good state (restored in place).
 """
 from __future__ import annotations
@@ -104,6 +104,7 @@ class Trainer:
         if epochs <= 0 or self._out_of_time():
             return
         opt = torch.optim.Adam(params if params is not None else self.params, lr=lr)
+        self.best = math.inf          # divergence is judged within a stage (the loss changes meaning between stages)
         losses = []
         for _ in range(epochs):
             total, parts_sum = 0.0, {}
@@ -133,6 +134,7 @@ class Trainer:
                                 history_size=50, tolerance_grad=1e-12, tolerance_change=1e-14,
                                 line_search_fn="strong_wolfe")
         last = {}
+        self.best = math.inf
 
         def closure():
             opt.zero_grad(set_to_none=True)

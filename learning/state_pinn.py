@@ -114,7 +114,7 @@ def _fit(bundle, data, config, device, dtype, progress):
     use_varpro = config.varpro and lphys.affine
     pvars = torch.nn.Parameter(torch.tensor([lphys.guess[n] / gscale[n] for n in names], dtype=dtype,
                                             device=device), requires_grad=not use_varpro)
-    state = {"values": dict(lphys.guess)}
+    state = {"values": dict(lphys.guess), "fixed": False}
 
     def params_now():
         if use_varpro:
@@ -163,9 +163,13 @@ def _fit(bundle, data, config, device, dtype, progress):
     def joint(idx, wd, wc):
         jets = jets_at(idx)
         ly = data_loss(jets, wd)
-        if use_varpro:
-            state["values"] = lphys.solve(jets, wc)
-        lr_ = lphys.loss(jets, params_now(), wc)
+        if state["fixed"]:
+            params = {n: torch.as_tensor(lphys.guess[n], dtype=dtype, device=device) for n in names}
+        else:
+            if use_varpro:
+                state["values"] = lphys.solve(jets, wc)
+            params = params_now()
+        lr_ = lphys.loss(jets, params, wc)
         return config.w_y * ly + config.w_r * lr_, {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
 
     history: dict = {}
@@ -187,6 +191,13 @@ def _fit(bundle, data, config, device, dtype, progress):
         trainer.lbfgs("warm-up L-BFGS", lambda: (lambda l: (l, {"loss_y": float(l.detach())}))(
             data_loss(jets_at(full[0]), full[1])), config.warmup_lbfgs, config.tol, config.patience,
             params=list(net.parameters()))
+        # physics warm-up: unmeasured unknowns made consistent with the equations at the guessed parameters
+        # (otherwise the projected parameters latch onto the trivial Fc = 0, alpha = 0 solution)
+        rescale()
+        state["fixed"] = True
+        trainer.lbfgs("physics warm-up", lambda: joint(*full), config.warmup_lbfgs, config.tol, config.patience,
+                      params=list(net.parameters()) + [log_scale])
+        state["fixed"] = False
         rescale()
         trainer.adam("joint", joint_batch, config.epochs, batches, config.lr, gen, config.tol, config.patience)
         rescale()

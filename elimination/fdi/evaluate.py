@@ -38,6 +38,8 @@ Jet = tuple[str, int]
 
 #: Samples per block for blocked evaluation (work arrays of 8 * BLOCK bytes stay in L1/L2).
 BLOCK = 4096
+#: Sums of at least this many terms are evaluated as one matrix-vector product of their monomials.
+DOT_MIN = 24
 
 
 def _as_fraction(value: float | int | Fraction, what: str) -> Fraction:
@@ -124,7 +126,8 @@ class Program:
     ``jets`` lists the inputs in order; ``code`` is a tuple of SSA instructions
     ``(op, a, b)`` where ``op`` is ``load`` (``a`` = jet index), ``mul`` or
     ``add`` and each operand is ``("v", i)`` (an earlier instruction) or
-    ``("c", float)``; ``result`` is the operand holding the value.
+    ``("c", float)``, or ``("dot", monomials, coefficients)`` (the sum of the
+    monomials times their coefficients); ``result`` is the operand holding the value.
     """
 
     jets: tuple[Jet, ...]
@@ -133,7 +136,7 @@ class Program:
 
     @property
     def n_ops(self) -> int:
-        return sum(1 for ins in self.code if ins[0] != "load")
+        return sum(len(ins[1]) if ins[0] == "dot" else 1 for ins in self.code if ins[0] != "load")
 
 
 class _Lowerer:
@@ -214,10 +217,41 @@ def lower(node: A.Node, parameters: Mapping[str, float], constants: Mapping[str,
     A.validate_expr(node)
     values = bind_values(node, parameters, constants, where=where)
     lw = _Lowerer()
-    res = A.fold(node, num=lambda q: ("c", q), sig=lw.load,
-                 par=lambda n: ("c", values[("par", n)]), const=lambda n: ("c", values[("const", n)]),
-                 add=lambda args: lw.nary("add", args), mul=lambda args: lw.nary("mul", args),
-                 pow=lw.power)
+
+    def sub(n):
+        return A.fold(n, num=lambda q: ("c", q), sig=lw.load,
+                      par=lambda m: ("c", values[("par", m)]), const=lambda m: ("c", values[("const", m)]),
+                      add=lambda args: lw.nary("add", args), mul=lambda args: lw.nary("mul", args),
+                      pow=lw.power)
+
+    res = None
+    if node.get("op") == "add" and len(node["args"]) >= DOT_MIN:
+        # a large sum of terms c_k * m_k: the monomials m_k are computed (shared prefixes), then
+        # one matrix-vector product sums them with their coefficients
+        coef: dict[tuple, Fraction] = {}
+        offset = Fraction(0)
+        for term in node["args"]:
+            parts = [sub(a) for a in term["args"]] if term.get("op") == "mul" else [sub(term)]
+            c = Fraction(1)
+            for q in parts:
+                if q[0] == "c":
+                    c *= q[1]
+            regs = [q for q in parts if q[0] == "v"]
+            if c == 0:
+                continue
+            if not regs:
+                offset += c
+                continue
+            mono = lw.nary("mul", regs)
+            coef[mono] = coef.get(mono, Fraction(0)) + c
+        monos = [m for m, c in coef.items() if c != 0]
+        if len(monos) >= DOT_MIN:
+            lw.code.append(("dot", tuple(monos), tuple(coef[m] for m in monos)))
+            res = ("v", len(lw.code) - 1)
+            if offset != 0:
+                res = lw.binary("add", res, ("c", offset))
+    if res is None:
+        res = sub(node)
     # dead-code elimination (a product folded to 0 leaves unused loads) and float rounding
     live = set()
     stack = [res] if res[0] == "v" else []
@@ -227,7 +261,8 @@ def lower(node: A.Node, parameters: Mapping[str, float], constants: Mapping[str,
             continue
         live.add(i)
         ins = lw.code[i]
-        for opnd in ins[1:]:
+        operands = ins[1] if ins[0] == "dot" else ins[1:]
+        for opnd in operands:
             if isinstance(opnd, tuple) and opnd[0] == "v":
                 stack.append(opnd)
     renum = {old: new for new, old in enumerate(sorted(live))}
@@ -245,34 +280,60 @@ def lower(node: A.Node, parameters: Mapping[str, float], constants: Mapping[str,
     code = []
     for i in sorted(live):
         op, a, b = lw.code[i]
-        code.append(("load", jet_renum[a], None) if op == "load" else (op, opnd(a), opnd(b)))
+        if op == "dot":
+            code.append(("dot", tuple(opnd(m) for m in a), tuple(float(c) for c in b)))
+        else:
+            code.append(("load", jet_renum[a], None) if op == "load" else (op, opnd(a), opnd(b)))
     return Program(jets=tuple(jet_list[j] for j in jets_used), code=tuple(code), result=opnd(res))
 
 
 # -- emission: Program -> Python source ------------------------------------------------------------
-def emit(program: Program, fname: str) -> tuple[str, int]:
-    """Python source of ``def fname(_x, _o, _w)`` computing the program block-wise.
+def emit(program: Program, fname: str) -> tuple[str, int, tuple[float, ...]]:
+    """Python source of ``def fname(_x, _o, _w, _M, _C)`` computing the program block-wise.
 
     ``_x`` is the sequence of jet arrays (in ``program.jets`` order), ``_o`` the
-    output array, ``_w`` a list of work arrays of the same length. Returns the
-    source and the number of work arrays it needs. Loads read ``_x`` directly
-    (no copy); work arrays are reused once their value is dead.
+    output array, ``_w`` a list of work arrays of the same length, ``_M`` a 2-D
+    work array with one row per monomial of a ``dot`` instruction and ``_C``
+    their coefficients. Returns the source, the number of work arrays and the
+    coefficients. Loads read ``_x`` directly (no copy); work arrays are reused
+    once their value is dead; monomials are written straight into their row.
     """
     code, res = program.code, program.result
     last_use: dict[int, int] = {}
-    for i, (op, a, b) in enumerate(code):
-        for o in (a, b):
+    rows: dict[int, int] = {}
+    coeffs: tuple[float, ...] = ()
+    for i, ins in enumerate(code):
+        if ins[0] == "dot":
+            for j, m in enumerate(ins[1]):
+                if m[0] == "v":
+                    rows.setdefault(m[1], j)
+                    last_use[m[1]] = i
+            coeffs = ins[2]
+            continue
+        for o in ins[1:]:
             if isinstance(o, tuple) and o[0] == "v":
                 last_use[o[1]] = i
     loc: dict[int, str] = {}
     free: list[int] = []
     n_work = 0
-    lines = [f"def {fname}(_x, _o, _w, _mul=_np.multiply, _add=_np.add):"]
+    lines = [f"def {fname}(_x, _o, _w, _M, _C, _mul=_np.multiply, _add=_np.add, _dot=_np.dot, _copy=_np.copyto):"]
     res_index = res[1] if res[0] == "v" else None
-    for i, (op, a, b) in enumerate(code):
+    for i, ins in enumerate(code):
+        op = ins[0]
         if op == "load":
-            loc[i] = f"_x[{a}]"
+            loc[i] = f"_x[{ins[1]}]"
+            if i in rows:
+                lines.append(f"    _copy(_M[{rows[i]}], {loc[i]})")
             continue
+        if op == "dot":
+            target = "_o" if i == res_index else None
+            if target is None:
+                slot, n_work = (free.pop(), n_work) if free else (n_work, n_work + 1)
+                target = f"_w[{slot}]"
+            loc[i] = target
+            lines.append(f"    _dot(_C, _M, out={target})")
+            continue
+        a, b = ins[1], ins[2]
         args = [loc[o[1]] if o[0] == "v" else repr(o[1]) for o in (a, b)]
         for o in {a, b}:  # free inputs that die here (their slot may be the output); a == b counts once
             if o[0] == "v" and last_use.get(o[1]) == i and loc[o[1]].startswith("_w["):
@@ -280,6 +341,8 @@ def emit(program: Program, fname: str) -> tuple[str, int]:
         free.sort(reverse=True)  # deterministic slot reuse
         if i == res_index:
             target = "_o"
+        elif i in rows:
+            target = f"_M[{rows[i]}]"
         else:
             if free:
                 slot = free.pop()
@@ -292,7 +355,7 @@ def emit(program: Program, fname: str) -> tuple[str, int]:
         lines.append(f"    _o.fill({res[1]!r})")
     elif code[res[1]][0] == "load":
         lines.append(f"    _o[...] = {loc[res[1]]}")
-    return "\n".join(lines) + "\n", n_work
+    return "\n".join(lines) + "\n", n_work, coeffs
 
 
 class CompiledArr:
@@ -316,7 +379,9 @@ class CompiledArr:
         self.program = lower(node, parameters, constants, where=f"arrs.{name}")
         self.jets = self.program.jets
         self.block = int(block)
-        self.source, self.n_work = emit(self.program, "_arr")
+        self.source, self.n_work, self.coefficients = emit(self.program, "_arr")
+        self.n_rows = len(self.coefficients)
+        self._coef = np.array(self.coefficients, dtype=float)
         namespace: dict = {"_np": np}
         exec(compile(self.source, f"<rpinn ARR {name}>", "exec"), namespace)  # noqa: S102 (generated from a validated AST)
         self._fn = namespace["_arr"]
@@ -343,13 +408,19 @@ class CompiledArr:
         if any(x.shape != (n,) for x in xs):
             raise FormatError(f"ARR {self.name}: jet arrays must be 1-D and of equal length",
                               fix="pass one sample array per jet")
-        out = np.empty(n)
-        b = self.block
-        work = [np.empty(b) for _ in range(self.n_work)]
-        for s in range(0, n, b):
-            e = min(s + b, n)
-            if e - s == b:
-                self._fn([x[s:e] for x in xs], out[s:e], work)
-            else:
-                self._fn([x[s:e] for x in xs], out[s:e], [w[: e - s] for w in work])
-        return out
+        return blocked(self._fn, self.n_work, self._coef, xs, n, self.block)
+
+
+def blocked(fn, n_work: int, coef: np.ndarray, xs: Sequence[np.ndarray], n: int, block: int) -> np.ndarray:
+    """Run an emitted program block by block (the exported module has a copy of this loop)."""
+    out = np.empty(n)
+    work = [np.empty(block) for _ in range(n_work)]
+    rows = np.empty((len(coef), block))
+    for s in range(0, n, block):
+        e = min(s + block, n)
+        if e - s == block:
+            fn([x[s:e] for x in xs], out[s:e], work, rows, coef)
+        else:
+            m = e - s
+            fn([x[s:e] for x in xs], out[s:e], [w[:m] for w in work], np.empty((len(coef), m)), coef)
+    return out

@@ -164,7 +164,9 @@ def detect_jumps(t, u, k=8.0):
     """Times of steps in a sampled input: ``|Δu| > k · σ(Δu)`` (σ robust, from the MAD), runs merged.
 
     On a noise-free piecewise-constant input every nonzero increment is a jump.
-    Returns the midpoints between the samples on either side of each jump.
+    Returns, per run of large increments, the time of the first sample after
+    the largest one (the first sample carrying the new value), the convention
+    of ``rpinn.elimination.data.detect_jumps`` and of the simulator.
     """
     u = np.asarray(u, dtype=float)
     d = np.diff(u)
@@ -180,7 +182,8 @@ def detect_jumps(t, u, k=8.0):
             j = i
             while j + 1 < n and hit[j + 1]:
                 j += 1
-            jumps.append(0.5 * (float(t[i]) + float(t[j + 1])))
+            k = i + int(np.argmax(np.abs(d[i:j + 1] - np.median(d))))
+            jumps.append(float(t[k + 1]))
             i = j + 1
         else:
             i += 1

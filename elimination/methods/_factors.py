@@ -27,7 +27,7 @@ _SEEDS = (101, 202, 303)
 
 def _vanishing_values(ring: Ring, factors: list, model: Model) -> list[list[bool]] | None:
     """``out[i][j]``: factor ``i`` vanishes at sample point ``j`` (None if sampling fails)."""
-    from ..check import ZERO, _relative, sample_jets
+    from ..check import _is_zero, sample_jets
     from ..jets import jets_in
 
     used = sorted(set().union(*(ring.support(f) for f in factors)))
@@ -51,7 +51,7 @@ def _vanishing_values(ring: Ring, factors: list, model: Model) -> list[list[bool
             table.append(row)
         return table
     exprs = [ring.to_sympy(f) for f in factors]
-    return [[_relative(sp.Add.make_args(e), vals) <= ZERO for vals in points] for e in exprs]
+    return [[_is_zero(sp.Add.make_args(e), vals) for vals in points] for e in exprs]
 
 
 #: eliminants longer than this are factored in a child process under the clock

@@ -6,19 +6,25 @@ Algorithm
    (``D^k e`` for every planned ``k``): ``M + 1`` polynomial equations in
    ``M`` unknown jets for an MSO.
 2. Match unknown jets to equations (a maximum matching that prefers
-   equations *linear* in their unknown); the unmatched equation is the
-   residual. Order the matched pairs causally (strongly connected components
-   of the "uses the unknown solved by" graph, in topological order).
-3. In that order, eliminate each unknown jet ``x`` with its matched equation
-   ``p`` from every other equation ``q`` that contains it:
-   ``q ← res_x(q, p)``. When ``p = a·x + b`` is linear in ``x`` this *is*
-   substitution of ``x = −b/a`` followed by clearing the denominator
-   (``res_x(q, p) = ± a^deg q · q(−b/a)``). When ``x`` enters only
+   equations *linear* in their unknown) and order the pairs causally
+   (strongly connected components of the "uses the unknown solved by" graph,
+   in topological order): the causal rank of each (equation, unknown).
+3. Eliminate one unknown jet ``x`` at a time with a pivot ``p``, from every
+   other equation ``q`` that contains it: ``q <- res_x(q, p)``. Pivots are
+   chosen greedily: first one linear in ``x`` with a leading coefficient
+   free of jets (plain substitution), then any linear one, then a
+   non-linear one (lowest degree); ties by causal rank, then fewest
+   equations touched. When ``p = a*x + b`` is linear in ``x`` the resultant
+   *is* substitution of ``x = -b/a`` followed by clearing the denominator
+   (``res_x(q, p) = ± a^deg q * q(-b/a)``). When ``x`` enters only
    non-linearly (``w1`` through the squared contact law) the resultant
    eliminates it without choosing a root: it is the product of ``q`` over all
    roots of ``p``, so the relation holds on every branch of the state space.
    ``sympy.solve`` is never used to pick a branch.
-4. What is left of the residual equation is free of unknowns; its essential
+4. After a step that was not a plain substitution, factors of the new
+   equation that do not vanish on sampled trajectories (or are free of jets)
+   are dropped (:class:`_Pruner`), which keeps later resultants small.
+5. What is left of the residual equation is free of unknowns; its essential
    factor (:mod:`._factors`) in canonical form is the ARR.
 
 Exact arithmetic runs on FLINT's ``fmpz_mpoly`` (:mod:`._ring`); the clock
@@ -34,6 +40,7 @@ References
 """
 from __future__ import annotations
 
+import flint
 import networkx as nx
 import sympy as sp
 
@@ -86,6 +93,61 @@ def causal_matching(ring: Ring, polys: list, unknowns: list[sp.Symbol], where: s
     return order
 
 
+class _Pruner:
+    """Drop spurious factors from an intermediate eliminant.
+
+    A resultant by a pivot whose leading coefficient depends on jets (or that
+    is non-linear in the unknown) can introduce factors that are non-zero on
+    the model's trajectories. Such a factor is dropped when it does not vanish
+    at any of three sampled trajectory points (exact rational arithmetic on
+    FLINT); factors free of jets (constants, parameters) are always dropped.
+    Keeps later resultants small: on the friction drive the final eliminant of
+    MSO2 has 315 terms instead of 9952. Without exact samples (a
+    model the sampler cannot handle) only the jet-free factors are dropped.
+    """
+
+    LIMIT = 4000  # longer eliminants are left unfactored
+
+    def __init__(self, ring: Ring, model, system, jet_idx: set[int], clock: Clock):
+        self.ring, self.model, self.system, self.jet_idx, self.clock = ring, model, system, jet_idx, clock
+        self._points = None
+
+    def points(self):
+        if self._points is None:
+            from ..check import sample_jets
+            from ..jets import jets_in
+
+            probe = sp.Add(*(self.system.unknown_jets + self.system.known_jets))
+            orders = jets_in(probe, self.model.signals)
+            try:
+                pts = [sample_jets(self.model, orders, s) for s in (11, 22, 33)]
+            except EliminationError:
+                pts = []
+            if not all(v.is_Rational for pt in pts for v in pt.values()):
+                pts = []
+            qctx = flint.fmpq_mpoly_ctx.get(tuple(f"v{i}" for i in range(self.ring.nvars)), "lex")
+            self._points = (qctx, [[flint.fmpq(int(v.p), int(v.q)) for v in
+                                    (sp.Rational(pt.get(sym, 0)) for sym in self.ring.symbols)] for pt in pts])
+        return self._points
+
+    def __call__(self, q):
+        if len(q) > self.LIMIT or q.is_zero():
+            return q
+        self.clock.check("factorisation")
+        _c, facs = q.factor()
+        facs = [f for f, _e in facs if not free_of(self.ring, f, self.jet_idx)]
+        if len(facs) <= 1:
+            return primitive(facs[0]) if facs else q
+        qctx, pts = self.points()
+        if pts:
+            vanishing = [f for f in facs if any(qctx.from_dict(f.to_dict())(*pt) == 0 for pt in pts)]
+            facs = vanishing or facs
+        out = facs[0]
+        for f in facs[1:]:
+            out *= f
+        return primitive(out)
+
+
 @register
 class Derivation(EliminationMethod):
     """Successive derivation and substitution; resultants where an unknown enters non-linearly."""
@@ -132,6 +194,7 @@ class Derivation(EliminationMethod):
         alive = set(range(len(polys)))
         rank = {(i, x.name): r for r, (i, x) in enumerate(causal_matching(ring, polys, unknowns, where))}
         todo = list(unknowns)
+        pruner = _Pruner(ring, model, system, unknown_idx | signal_idx, clock)
         while todo:
             clock.check("elimination")
             x, pivot = self._choose(ring, polys, alive, todo, rank, unknown_idx | signal_idx)
@@ -141,6 +204,7 @@ class Derivation(EliminationMethod):
             p = polys[pivot]
             alive.discard(pivot)
             dp = ring.degree(p, x)
+            plain = dp == 1 and free_of(ring, ring.coefficient_in(p, x, 1), unknown_idx | signal_idx)
             for j in sorted(alive):
                 dq = ring.degree(polys[j], x)
                 if dq > 0:
@@ -159,7 +223,7 @@ class Derivation(EliminationMethod):
                             f"expression size budget exceeded: {len(q)} terms > {budget.max_terms} "
                             f"while eliminating {x.name}", where=where,
                             fix="raise the expression budget, or try another --method")
-                    polys[j] = q
+                    polys[j] = q if plain else pruner(q)
         out = []
         for j in sorted(alive):
             q = polys[j]

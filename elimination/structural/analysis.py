@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-from ..errors import BudgetExceededError, RpinnError, StructuralError
+from ..errors import RpinnError, StructuralError
 from ..jets import split
 from .dm import DMDecomposition, dulmage_mendelsohn, over_determined
 from .faults import FaultAnalysis, fault_analysis
@@ -26,6 +26,7 @@ def differential_structure(model) -> DifferentialStructure:
     known = set(model.known_signals)
     u_orders: dict[str, dict[str, tuple[int, int]]] = {}
     k_orders: dict[str, dict[str, tuple[int, int]]] = {}
+    sticky: dict[str, frozenset[str]] = {}
     for eq in model.equations:
         uo: dict[str, list[int]] = {}
         ko: dict[str, list[int]] = {}
@@ -39,8 +40,32 @@ def differential_structure(model) -> DifferentialStructure:
                 target.setdefault(name, []).append(k)
         u_orders[eq.name] = {x: (min(uo[x]), max(uo[x])) for x in model.unknowns if x in uo}
         k_orders[eq.name] = {y: (min(ko[y]), max(ko[y])) for y in model.known_signals if y in ko}
+        sticky[eq.name] = _sticky(eq.residual, set(uo), unknowns | known)
     return DifferentialStructure(tuple(e.name for e in model.equations), tuple(model.unknowns),
-                                 u_orders, k_orders)
+                                 u_orders, k_orders, sticky)
+
+
+def _sticky(residual, present: set[str], signals: set[str]) -> frozenset[str]:
+    """Unknowns of ``residual`` whose jets occur other than as ``constant * x^(j)``.
+
+    For those the derivative keeps lower jets (product rule); for the others
+    ``D`` only shifts the orders.
+    """
+    out: set[str] = set()
+    for term in residual.as_ordered_terms():
+        jets = []
+        for sym, power in term.as_powers_dict().items():
+            if getattr(sym, "is_Symbol", False):
+                try:
+                    name, _k = split(sym)
+                except ValueError:
+                    continue
+                if name in signals:
+                    jets.append((name, power))
+        touched = {n for n, _p in jets if n in present}
+        if touched and (len(jets) > 1 or jets[0][1] != 1):
+            out |= touched
+    return frozenset(out)
 
 
 def _budget(budget):
@@ -115,8 +140,9 @@ def msos_of(model, budget=None) -> list[Mso]:
     for i, eqs in enumerate(sets, start=1):
         try:
             plan = differentiation_plan(ds, eqs, max_order=budget.max_order, seconds=budget.seconds)
-        except BudgetExceededError as exc:
+        except RpinnError as exc:
             exc.where = f"MSO{i} {{{', '.join(eqs)}}}"
+            exc.args = (exc.one_line(),)
             raise _with_file(exc, model)
         params = {p for e in eqs for p in model.parameters_of(e)}
         faults = {f for e in eqs for f in model.faults_of(e)}

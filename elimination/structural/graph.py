@@ -117,13 +117,23 @@ class DifferentialStructure:
 
     ``unknown_orders[e][x] = (m, s)``: the lowest and highest derivative of
     unknown ``x`` in equation ``e``; ``known_orders`` likewise for known signals.
-    Structurally, ``D^k e`` contains the jets ``x^(m+k) … x^(s+k)``.
+    Structurally, ``D^k e`` contains the jets ``x^(m+k) … x^(s+k)``, and also
+    the lower ones ``x^(m) …`` when ``x`` is in ``sticky[e]``: when a jet of
+    ``x`` occurs other than in a term ``constant * x^(j)`` (``x*z``, ``x^2``,
+    ``u*x``), the product rule keeps the lower jets in every derivative, so
+    ``D^k e`` contains ``x^(m) … x^(s+k)``.
     """
 
     equations: tuple[str, ...]
     unknowns: tuple[str, ...]
     unknown_orders: dict[str, dict[str, tuple[int, int]]]
     known_orders: dict[str, dict[str, tuple[int, int]]] = field(default_factory=dict)
+    sticky: dict[str, frozenset[str]] = field(default_factory=dict)
+
+    def jet_range(self, e: str, x: str, k: int) -> range:
+        """Orders of the jets of unknown ``x`` in ``D^k e``."""
+        m, s = self.unknown_orders[e][x]
+        return range(m if x in self.sticky.get(e, ()) else m + k, s + k + 1)
 
     def structure(self) -> Structure:
         """The bipartite graph, derivatives belonging to their variable."""
@@ -136,7 +146,8 @@ class DifferentialStructure:
         used = {x for e in eqs for x in self.unknown_orders.get(e, {})}
         return DifferentialStructure(eqs, tuple(x for x in self.unknowns if x in used),
                                      {e: dict(self.unknown_orders.get(e, {})) for e in eqs},
-                                     {e: dict(self.known_orders.get(e, {})) for e in eqs})
+                                     {e: dict(self.known_orders.get(e, {})) for e in eqs},
+                                     {e: self.sticky[e] for e in eqs if e in self.sticky})
 
 
 # -- maximum matching ---------------------------------------------------------
@@ -192,35 +203,6 @@ def _augment_from_equation(adj, root, var_of_eq, eq_of_var) -> bool:
                     if pe == root:
                         return True
                     v = prev
-            queue.append(nxt)
-    return False
-
-
-def augment_from_variable(var_eqs: Mapping[int, Sequence[int]], root: int, var_of_eq: dict[int, int],
-                          eq_of_var: dict[int, int], alive) -> bool:
-    """Rematch a freed variable: alternating path ``root`` -> unmatched equation, flipped if found.
-
-    ``var_eqs[v]`` lists the equations containing ``v``; ``alive(e)`` says
-    whether equation ``e`` is still in the set being matched.
-    """
-    parent_eq: dict[int, int] = {}       # equation -> variable it was reached from
-    queue = deque([root])
-    while queue:
-        v = queue.popleft()
-        for e in var_eqs[v]:
-            if e in parent_eq or not alive(e):
-                continue
-            parent_eq[e] = v
-            nxt = var_of_eq.get(e)
-            if nxt is None:              # unmatched equation: flip back to root
-                while True:
-                    pv = parent_eq[e]
-                    prev = eq_of_var.get(pv)
-                    eq_of_var[pv] = e
-                    var_of_eq[e] = pv
-                    if pv == root:
-                        return True
-                    e = prev
             queue.append(nxt)
     return False
 

@@ -41,7 +41,7 @@ class _Lumped:
         return len(self.members) - len(frozenset().union(*self.vars))
 
 
-def _classes(s: _Lumped) -> list[list[int]]:
+def _classes(s: _Lumped, var_of_eq: dict[int, int] | None = None) -> tuple[list[list[int]], dict[int, int]]:
     """Equivalence classes of the PSO set ``s`` (indices into ``s``), ordered by first member.
 
     With a maximum matching of ``s`` (it covers every variable), write
@@ -50,11 +50,14 @@ def _classes(s: _Lumped) -> list[list[int]]:
     first changed along an alternating path ``u -> … -> e`` from an unmatched
     ``u`` so that ``e`` is unmatched; ``(s \\ {e})+`` is then what the other
     unmatched equations reach, and the class of ``e`` is the rest. Reachability
-    is computed on bit sets, one pass per class.
+    is computed on bit sets, one pass per class. ``var_of_eq``, a maximum
+    matching of ``s`` if the caller has one, saves computing it; the matching
+    used is returned with the classes.
     """
     n = len(s.members)
     adj = [sorted(v) for v in s.vars]
-    var_of_eq = max_matching(adj)
+    if var_of_eq is None:
+        var_of_eq = max_matching(adj)
     eq_of_var = {v: e for e, v in var_of_eq.items()}
     succ = []                                   # succ[q]: bit set of the equations q points to
     for q in range(n):
@@ -125,23 +128,67 @@ def _classes(s: _Lumped) -> list[list[int]]:
         for q in members:
             cls_of[q] = k
         classes.append(members)
-    return classes
+    return classes, var_of_eq
 
 
-def _lump(s: _Lumped, classes: list[list[int]]) -> _Lumped:
+def _lump(s: _Lumped, classes: list[list[int]], var_of_eq: dict[int, int]) -> tuple[_Lumped, dict[int, int]]:
+    """Lump each class into one equation; also carry the matching over.
+
+    In a PSO set a class ``C`` has one private variable fewer than equations,
+    all matched inside ``C``; so at most one member of ``C`` is matched to a
+    shared variable, and that pair is the lumped equation's match.
+    """
     count: dict[int, int] = {}
     for vs in s.vars:
         for v in vs:
             count[v] = count.get(v, 0) + 1
-    members, vars_ = [], []
-    for cl in classes:
+    members, vars_, match = [], [], {}
+    for k, cl in enumerate(classes):
         inside: dict[int, int] = {}
         for q in cl:
             for v in s.vars[q]:
                 inside[v] = inside.get(v, 0) + 1
+        shared = frozenset(v for v, c in inside.items() if count[v] > c)
         members.append(tuple(sorted(m for q in cl for m in s.members[q])))
-        vars_.append(frozenset(v for v, c in inside.items() if count[v] > c))
-    return _Lumped(members, vars_)
+        vars_.append(shared)
+        for q in cl:
+            v = var_of_eq.get(q)
+            if v is not None and v in shared:
+                match[k] = v
+    return _Lumped(members, vars_), match
+
+
+def _rematch(vars_: list[frozenset[int]], var_of_eq: dict[int, int], freed: int) -> bool:
+    """Augment the matching along an alternating path from the free variable ``freed``."""
+    eq_of_var = {v: e for e, v in var_of_eq.items()}
+    var_eqs: dict[int, list[int]] = {}
+    for e, vs in enumerate(vars_):
+        for v in vs:
+            var_eqs.setdefault(v, []).append(e)
+    if freed not in var_eqs:
+        return True                           # the variable left with the removed class
+    parent: dict[int, int] = {}               # equation -> variable it was reached from
+    queue = [freed]
+    i = 0
+    while i < len(queue):
+        v = queue[i]
+        i += 1
+        for e in var_eqs[v]:
+            if e in parent:
+                continue
+            parent[e] = v
+            nxt = var_of_eq.get(e)
+            if nxt is None:                   # unmatched equation: flip the path
+                while True:
+                    pv = parent[e]
+                    prev = eq_of_var.get(pv)
+                    var_of_eq[e] = pv
+                    eq_of_var[pv] = e
+                    if pv == freed:
+                        return True
+                    e = prev
+            queue.append(nxt)
+    return False
 
 
 def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,
@@ -180,7 +227,7 @@ def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,
                                       f"({len(found)} MSOs found so far)", where="structural analysis",
                                       fix="raise the time budget, or analyse a smaller sub-model")
 
-    def recurse(s: _Lumped, removable: list[bool]):
+    def recurse(s: _Lumped, removable: list[bool], matching: dict[int, int] | None):
         check()
         if s.redundancy() == 1:
             mso = tuple(sorted(m for ms in s.members for m in ms))
@@ -188,7 +235,7 @@ def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,
             if on_mso is not None:
                 on_mso(mso)
             return
-        classes = _classes(s)
+        classes, matching = _classes(s, matching)
         rem = [all(removable[q] for q in cl) for cl in classes]
         order = [i for i, r in enumerate(rem) if r]
         if s.redundancy() == 2:
@@ -201,7 +248,7 @@ def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,
                 if on_mso is not None:
                     on_mso(mso)
             return
-        lumped = _lump(s, classes)
+        lumped, lmatch = _lump(s, classes, matching)
         n = len(classes)
         keep = [True] * n
         for i in order:
@@ -210,10 +257,14 @@ def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,
             keep[i] = False
             idx = [q for q in range(n) if keep[q]]
             child = _Lumped([lumped.members[q] for q in idx], [lumped.vars[q] for q in idx])
-            recurse(child, [rem[q] for q in idx])
+            child_match = {j: lmatch[q] for j, q in enumerate(idx) if q in lmatch}
+            freed = lmatch.get(i)
+            if freed is not None and not _rematch(child.vars, child_match, freed):
+                child_match = None             # pragma: no cover - a PSO child always rematches
+            recurse(child, [rem[q] for q in idx], child_match)
             keep[i] = True
 
-    recurse(root, [True] * len(root_ix))
+    recurse(root, [True] * len(root_ix), None)
     found.sort()
     names = structure.equations
     return [tuple(names[i] for i in m) for m in found]

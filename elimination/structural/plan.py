@@ -3,7 +3,12 @@
 Let ``M`` be an MSO set in the differential sense (derivatives belong to
 their variable). Differentiating equation ``e`` ``k`` times gives ``D^k e``,
 which structurally contains the jets ``x^(m+k) … x^(s+k)`` of every unknown
-``x`` that ``e`` contains at orders ``m … s`` (known signals likewise). For
+``x`` that ``e`` contains at orders ``m … s`` (known signals likewise), and
+the lower jets ``x^(m) …`` too where ``x`` occurs nonlinearly or with a
+time-varying coefficient (the product rule keeps them; see
+:class:`~.graph.DifferentialStructure`). This over-approximates the jets of
+the true derivative, so a plan found structurally is also over-determined for
+the actual polynomials (generically). For
 orders ``c = (c_e)`` the *prolonged system* is ``P(c) = {D^k e : 0 ≤ k ≤ c_e}``
 viewed algebraically: every jet is a separate variable.
 
@@ -61,6 +66,7 @@ from typing import Iterable, Mapping, Sequence
 from ..errors import BudgetExceededError, StructuralError
 from .dm import over_determined
 from .graph import DifferentialStructure, Structure, max_matching
+from .mso import is_mso
 from .types import DifferentiationPlan
 
 
@@ -73,7 +79,7 @@ def prolong(ds: DifferentialStructure, jets: Mapping[str, Iterable[int]]):
     nodes = [(e, k) for e in ds.equations if e in jets for k in sorted(set(jets[e]))]
     rows = []
     for e, k in nodes:
-        rows.append([(x, o) for x, (m, s) in ds.unknown_orders.get(e, {}).items() for o in range(m + k, s + k + 1)])
+        rows.append([(x, o) for x in ds.unknown_orders.get(e, {}) for o in ds.jet_range(e, x, k)])
     jet_list = sorted({j for r in rows for j in r}, key=lambda j: (ds.unknowns.index(j[0]), j[1]))
     index = {j: i for i, j in enumerate(jet_list)}
     adj = [sorted(index[j] for j in r) for r in rows]
@@ -121,7 +127,6 @@ def differentiation_plan(ds: DifferentialStructure, equations: Sequence[str], *,
                               fix=f"use equations of the model: {', '.join(ds.equations)}")
     sub = ds.restrict(eqs)
     structure = sub.structure()
-    from .mso import is_mso
     if not is_mso(structure, eqs):
         raise StructuralError(f"equations {', '.join(eqs)} are not a minimal structurally over-determined "
                               "(MSO) set", where="differentiation plan",
@@ -289,7 +294,6 @@ def is_plan(ds: DifferentialStructure, equations: Sequence[str], plan: Different
     if any(plan.equation_orders.get(e) != max(plan.jets[e]) for e in eqs):
         return False
     s = prolonged_structure(ds, plan.jets)
-    from .mso import is_mso
     if not is_mso(s, s.equations):
         return False
     if _signal_orders(ds, plan.jets) != dict(plan.signal_orders):

@@ -41,12 +41,13 @@ def test_dc_motor_isolability_text():
 def test_no_redundancy_is_said_plainly(tmp_path):
     p = tmp_path / "plain.yaml"
     p.write_text("name: plain\nstates: [x]\nalgebraic: [z]\ninputs: [u]\noutputs: {y: x + z}\n"
-                 "equations:\n  e1: der(x) = u*z\n")
+                 "equations:\n  e1: der(x) = u*z\nfaults: {f1: e1}\n")
     res = CliRunner().invoke(structure, [str(p)])
     assert res.exit_code == 0
     assert "structural redundancy: 0" in res.output and "no redundancy" in res.output
+    assert "undetectable faults: f1" in res.output
     d = json.loads(CliRunner().invoke(structure, [str(p), "--format", "json"]).output)
-    assert d["redundancy"] == 0 and d["msos"] == [] and "isolability" not in d
+    assert d["redundancy"] == 0 and d["msos"] == [] and d["undetectable"] == ["f1"]
 
 
 def test_bad_system_is_one_line_error():

@@ -151,5 +151,6 @@ def test_detect_jumps_on_noisy_steps(seed, n_jumps, snr):
     noisy = u + sigma * rng.standard_normal(u.size)
     found = detect_jumps(t, noisy)
     true = [float(t[k]) for k in idx]
-    clear = [float(t[k]) for k, a, b in zip(idx, levels, levels[1:]) if b - a > 12 * sigma]
+    # threshold: 8 robust sd of the differences = 11.3 sigma; a jump above 20 sigma clears it by > 6 sd
+    clear = [float(t[k]) for k, a, b in zip(idx, levels, levels[1:]) if b - a > 20 * sigma]
     assert set(clear) <= set(found) <= set(true)       # no false jumps; every clear jump found, at its sample

@@ -117,3 +117,25 @@ SQUARED_34 = "-b2*y2 - J2*der(y2) + r2*alpha*(r1*(U - R*y1 - L*der(y1))/Ke - r2*
 def test_squared_law_counterparts_hold_for_the_squared_law_only(friction, linear, rel):
     assert verify(friction, rel).holds
     assert not verify(linear, rel).holds
+
+
+INDEX2 = """
+name: index2
+states: [x]
+algebraic: [z]
+inputs: [u]
+outputs: {y: x}
+equations:
+  e1: der(x) = z
+  e2: x = u
+"""
+
+
+def test_exact_verdict_stands_when_trajectories_cannot_be_sampled():
+    """x = u makes the model index 2: the numeric sampler cannot draw a point, the exact test still decides."""
+    from rpinn.elimination.errors import EliminationError
+    m = load_model(INDEX2)
+    v = verify(m, "y - u")
+    assert v.holds and v.notes and "unavailable" in v.notes[0]
+    with pytest.raises(EliminationError, match="no witness point"):
+        verify(m, "y")

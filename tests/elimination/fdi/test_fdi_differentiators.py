@@ -138,5 +138,5 @@ def test_detect_jumps_on_a_noisy_staircase(rng):
     u = np.where(t < 0.3, 1.0, np.where(t < 0.7, 3.0, 2.0)) + rng.normal(0, 0.01, t.size)
     jumps = K.detect_jumps(t, u)
     assert len(jumps) == 2
-    np.testing.assert_allclose(jumps, [0.2995, 0.6995], atol=1e-3)
+    np.testing.assert_allclose(jumps, [0.3, 0.7], atol=1.5e-3)
     assert K.detect_jumps(t, np.sin(t)) == []

@@ -62,6 +62,29 @@ def test_numpy_equals_exact_fraction_evaluation(expr, seed):
         assert abs(got[i] - float(exact)) <= bound, (A.to_text(expr), got[i], float(exact))
 
 
+terms = st.lists(st.tuples(st.fractions(min_value=-5, max_value=5, max_denominator=7).filter(lambda q: q != 0),
+                           st.lists(st.sampled_from(SIGNALS), min_size=0, max_size=3)), min_size=24, max_size=40)
+
+
+@settings(max_examples=40, deadline=None)
+@given(poly=terms, seed=st.integers(0, 2 ** 32 - 1))
+def test_large_sums_use_one_matrix_vector_product_and_stay_exact(poly, seed):
+    """Sums of >= DOT_MIN terms go through the monomial rows + dot path; same bound as above."""
+    expr = A.add(*[A.mul(A.num(c), A.par("a"), *[A.sig(*j) for j in js]) if js else A.num(c) for c, js in poly])
+    comp = CompiledArr("R", expr, PARS, CONSTS, block=5)
+    assert any(ins[0] == "dot" for ins in comp.program.code) or len({tuple(sorted(js)) for _, js in poly}) < 24
+    rng = np.random.default_rng(seed)
+    n = 13
+    jets = {j: rng.uniform(-2, 2, n) for j in SIGNALS}
+    got = comp(jets, n=n)
+    eps = np.finfo(float).eps
+    for i in range(n):
+        point = {j: Fraction(float(jets[j][i])) for j in SIGNALS}
+        exact = exact_value(expr, point, PARS, CONSTS)
+        bound = 64 * len(poly) * eps * float(abs_value(expr, point)) + 1e-300
+        assert abs(got[i] - float(exact)) <= bound
+
+
 def test_reference_values_by_hand():
     # 3*y'^2*u - a*c + y''  at y'=2, u=-1, y''=0.5, a=0.7, c=2.5 -> -12 - 1.75 + 0.5 = -13.25
     e = A.add(A.mul(A.num(3), A.pow_(A.sig("y", 1), 2), A.sig("u", 0)),
@@ -110,7 +133,7 @@ def test_coefficients_are_folded_exactly_then_rounded_once():
 
 def test_emitted_code_uses_positions_not_names():
     e = A.add(A.mul(A.sig("np", 1), A.sig("t", 0)), A.sig("_o", 0))
-    src, _ = emit(lower(e, {}, {}), "_f")
+    src, _, _ = emit(lower(e, {}, {}), "_f")
     assert "np" not in src.replace("_np", "") and "t," not in src
     comp = CompiledArr("R", e, {}, {})
     r = comp({("np", 1): np.array([2.0]), ("t", 0): np.array([3.0]), ("_o", 0): np.array([1.0])})

@@ -93,7 +93,7 @@ def test_jumps_are_detected_in_the_inputs_when_unknown():
     data["u"] = data["u"] + np.where(data["t"] > 2.0, 1.0, 0.0)
     res = ResidualGenerator(first_order_bundle(), differentiator=SavitzkyGolay(21, 2)).evaluate(data)
     assert res.jump_source == "detected in u"
-    assert res.jump_times == pytest.approx([2.001], abs=2e-3)
+    assert res.jump_times == pytest.approx([2.002], abs=1e-9)  # first sample with the new value
 
 
 def test_arr_selection_and_parameter_sources(friction_bundle):

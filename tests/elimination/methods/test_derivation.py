@@ -61,7 +61,7 @@ def test_two_compartment_literature_io_equation():
 
 def test_nonlinear_unknown_is_eliminated_without_choosing_a_root():
     m = load_model(SQUARE)
-    y1, y2, u = jet("y1"), jet("y2"), jet("u")
+    y1, y2 = jet("y1"), jet("y2")
     c = constant("c")
     rel = Derivation().eliminate(_problem(m, ["e2", "e3", "y1", "y2"], {"y2": 1}))[0]
     # the product of both branches (y2' + c*y2 - w)(y2' + c*y2 + w) with w**2 = y1
@@ -71,7 +71,6 @@ def test_nonlinear_unknown_is_eliminated_without_choosing_a_root():
         point = {y1: w ** 2, y2: sp.Rational(2), c: sp.Rational(1, 2), jet("y2", 1): w - sp.Rational(1, 2) * 2}
         assert rel.xreplace(point) == 0
     assert vanishes(m, rel).holds
-    del u
 
 
 def test_squared_contact_law_friction_mso6():

@@ -49,7 +49,8 @@ def differential_structures(draw, max_equations: int = 5, max_unknowns: int = 3,
             row[x] = (lo, hi)
         uo[e] = row
         ko[e] = {"y": (0, draw(st.integers(0, max_order)))}
-    return DifferentialStructure(eqs, unknowns, uo, ko)
+    sticky = {e: frozenset(x for x in uo[e] if draw(st.booleans())) for e in eqs}
+    return DifferentialStructure(eqs, unknowns, uo, ko, sticky)
 
 
 @st.composite
@@ -79,4 +80,6 @@ def dae_structures(draw, max_states: int = 3, max_algebraic: int = 1, max_sensor
         x = draw(st.sampled_from(list(unknowns)))
         uo[f"y{j}"] = {x: (0, 0)}
         ko[f"y{j}"] = {f"y{j}": (0, 0)}
-    return DifferentialStructure(tuple(uo), unknowns, uo, ko)
+    nonlinear = draw(st.sets(st.sampled_from(sorted(uo)), max_size=2))
+    sticky = {e: frozenset(uo[e]) for e in nonlinear if len(uo[e]) > 1}
+    return DifferentialStructure(tuple(uo), unknowns, uo, ko, sticky)

@@ -129,4 +129,4 @@ def test_plan_for_checks_its_set():
 def test_order_budget_names_the_mso():
     with pytest.raises(BudgetExceededError, match="at most 2 derivatives") as exc:
         msos_of(load("friction"), Budget(max_order=2))
-    assert "MSO1" in exc.value.where and exc.value.file
+    assert "MSO1" in exc.value.where and exc.value.file and "MSO1" in str(exc.value)

@@ -23,7 +23,7 @@ def test_three_tank_has_six_msos():
     msos = find_msos(s)
     assert len(msos) == 6
     assert msos == brute_force_msos(s)
-    # the MSO without the level sensor y1 and without e1..e3 is not one: check a known one instead
+    # tank 1 alone: its level sensor, inflow sensor, outflow valve and tank 2's balance with y2 = q2
     assert ("e1", "e4", "e5", "y1", "y2", "y3") in msos
 
 

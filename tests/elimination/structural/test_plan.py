@@ -54,6 +54,15 @@ def test_not_an_mso_is_refused():
         differentiation_plan(ds, ["e1", "e7"])
 
 
+def test_nonlinear_occurrence_keeps_lower_jets():
+    # e1: x*x' = u (nonlinear), y = x: D(e1) = x'^2 + x*x'' = u' still contains x
+    ds = DifferentialStructure(("e1", "y"), ("x",), {"e1": {"x": (0, 1)}, "y": {"x": (0, 0)}},
+                               {"e1": {"u": (0, 0)}, "y": {"y": (0, 0)}}, {"e1": frozenset({"x"})})
+    assert list(ds.jet_range("e1", "x", 2)) == [0, 1, 2, 3]
+    plan = differentiation_plan(ds, ["e1", "y"])
+    assert plan.equation_orders == {"e1": 0, "y": 1} and plan.signal_orders == {"u": 0, "y": 1}
+
+
 def test_order_budget():
     # x^(3) = u, y = x: the ARR y''' = u needs y differentiated three times
     ds = ds_of({"e1": {"x": (3, 3)}, "y": {"x": (0, 0)}})
@@ -70,7 +79,8 @@ def feasible_nx(ds: DifferentialStructure, eqs, c) -> bool:
     g.add_nodes_from(nodes)
     for e, k in nodes:
         for x, (m, s) in ds.unknown_orders[e].items():
-            for o in range(m + k, s + k + 1):
+            low = m if x in ds.sticky.get(e, ()) else m + k      # the product rule keeps low jets
+            for o in range(low, s + k + 1):
                 g.add_edge((e, k), ("jet", x, o))
     m = nx.bipartite.hopcroft_karp_matching(g, top_nodes=nodes) if g.number_of_edges() else {}
     return sum(1 for n in nodes if n in m) < len(nodes)

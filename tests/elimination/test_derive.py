@@ -1,0 +1,106 @@
+"""derive(): the one entry point — bundle assembly, MSO selection, whole model, determinism, errors."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from rpinn.elimination.ast import ArrBundle
+from rpinn.elimination.check import check_bundle, expr_of
+from rpinn.elimination.derive import DEFAULT_METHOD, derive, fast_node
+from rpinn.elimination.errors import EliminationError, StructuralError
+from rpinn.elimination.structural import msos_of
+from rpinn.elimination.to_ast import to_node
+from rpinn.systems import load
+
+
+@pytest.fixture(scope="module")
+def linear():
+    return load("friction_linear")
+
+
+@pytest.fixture(scope="module")
+def bundle(linear):
+    return derive(linear)
+
+
+def test_bundle_contents(linear, bundle):
+    assert bundle.system == "friction_drive_linear" and bundle.method == DEFAULT_METHOD
+    assert bundle.signals == [{"name": "y1", "role": "output"}, {"name": "y2", "role": "output"},
+                              {"name": "U", "role": "input"}]
+    assert bundle.parameters[0] == {"name": "alpha", "guess": 100.0, "bounds": [0.0, None], "true": 200.0}
+    assert bundle.constants["Ke"] == 0.1
+    msos = msos_of(linear)
+    assert [a.name for a in bundle.arrs] == [f"ARR{i}" for i in range(1, len(msos) + 1)]
+    for a, m in zip(bundle.arrs, msos):
+        assert a.mso == m.name and a.equations == list(m.equations)
+        assert a.orders == dict(sorted(m.plan.signal_orders.items()))
+        assert a.faults == sorted(m.faults)
+        assert set(a.parameters) <= set(m.parameters)
+        assert "Derivative" not in a.text
+    assert {e["name"] for e in bundle.model["equations"]} == {e.name for e in linear.equations}
+    assert all(r.ok for r in check_bundle(linear, bundle).values())
+
+
+def test_constants_stay_symbolic(bundle):
+    text = json.dumps(bundle.arrs[4].expr)
+    assert '"const": "Ke"' in text and '"0.1"' not in text
+
+
+def test_byte_identical_json(linear, bundle):
+    again = derive(load("friction_linear"))
+    assert again.to_json() == bundle.to_json()
+    assert ArrBundle.from_json(bundle.to_json()).to_json() == bundle.to_json()
+
+
+@pytest.mark.parametrize("method", ["derivation", "groebner"])
+def test_methods_give_the_same_bundle_relations(linear, bundle, method):
+    other = derive(linear, method)
+    assert [a.expr for a in other.arrs] == [a.expr for a in bundle.arrs]
+    assert other.method == method
+
+
+def test_single_mso(linear):
+    b = derive(linear, mso="MSO5")
+    assert [(a.name, a.mso) for a in b.arrs] == [("ARR5", "MSO5")]
+    assert b.arrs[0].orders == {"U": 0, "y1": 1, "y2": 1}
+
+
+def test_unknown_mso_names_the_choices(linear):
+    with pytest.raises(StructuralError, match="MSO9") as info:
+        derive(linear, mso="MSO9")
+    assert "MSO1" in info.value.fix
+
+
+def test_unknown_method(linear):
+    with pytest.raises(EliminationError, match="unknown method 'magic'"):
+        derive(linear, "magic")
+
+
+def test_whole_model_two_compartment():
+    b = derive("two_compartment", whole_model=True)
+    assert len(b.arrs) == 1 and b.arrs[0].mso is None
+    assert b.arrs[0].orders == {"u": 1, "y": 2}
+    assert b.arrs[0].equations == ["e1", "e2", "y"]
+
+
+def test_whole_model_refuses_a_plan_only_method(linear):
+    with pytest.raises(EliminationError, match="cannot eliminate a whole model"):
+        derive(linear, "derivation", whole_model=True)
+    with pytest.raises(StructuralError, match="exclude"):
+        derive(linear, "groebner", whole_model=True, mso="MSO1")
+
+
+def test_check_flag_passes_on_true_arrs(linear):
+    assert derive(linear, mso="MSO3", check=True).arrs[0].name == "ARR3"
+
+
+def test_fast_node_equals_to_node(linear, bundle):
+    for a in bundle.arrs:
+        e = expr_of(a.expr)
+        assert fast_node(e, linear) == to_node(e, linear)
+
+
+def test_model_by_name_or_path(bundle):
+    from rpinn.systems import resolve
+    assert derive(str(resolve("friction_linear"))).to_json() == bundle.to_json()
