@@ -41,6 +41,28 @@ def _bundle_and_data(system: str, data_path: str | None, seed: int, method: str)
     return bundle, data
 
 
+def _config_file(path: str) -> dict:
+    from dataclasses import fields
+
+    from rpinn.learning import FitConfig
+    try:
+        with open(path) as fh:
+            raw = json.load(fh)
+    except OSError as exc:
+        raise TrainingError(f"cannot read the configuration: {exc.strerror}", file=path, fix="check the path") from None
+    except json.JSONDecodeError as exc:
+        raise TrainingError(f"invalid JSON: {exc.msg} at line {exc.lineno}", file=path,
+                            fix="write a JSON object of FitConfig fields") from None
+    known = {f.name for f in fields(FitConfig)}
+    if not isinstance(raw, dict) or set(raw) - known:
+        bad = sorted(set(raw) - known) if isinstance(raw, dict) else raw
+        raise TrainingError(f"unknown configuration keys {bad}", file=path,
+                            fix=f"use fields of FitConfig: {', '.join(sorted(known))}")
+    if "hidden" in raw:
+        raw["hidden"] = tuple(raw["hidden"])
+    return raw
+
+
 @click.command("learn")
 @click.argument("system")
 @click.option("--data", "data_path", type=click.Path(dir_okay=False), default=None,
@@ -57,14 +79,17 @@ def _bundle_and_data(system: str, data_path: str | None, seed: int, method: str)
 @click.option("--dtype", type=click.Choice(["float32", "float64"]), default=None)
 @click.option("--threads", type=int, default=None, help="torch intra-op threads (default 1).")
 @click.option("--max-seconds", type=float, default=None, help="Training time budget.")
+@click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
+              help="JSON file of FitConfig fields (docs/learning.md); command-line options win.")
 def learn(system, data_path, method, arrs, epochs, seed, device, output, plots, paper, engine, dtype, threads,
-          max_seconds):
+          max_seconds, config_path):
     """Learn the unknown parameters of SYSTEM from measured inputs and outputs."""
     from rpinn.learning import FitConfig, fit
     from rpinn.learning import paper as paper_config
     from rpinn.learning.progress import ProgressBar
 
-    opts = {"method": method, "seed": seed, "device": device}
+    opts = _config_file(config_path) if config_path else {}
+    opts.update({"method": method, "seed": seed, "device": device})
     if arrs:
         opts["arrs"] = [a.strip() for a in arrs.split(",") if a.strip()]
     for key, val in (("epochs", epochs), ("engine", engine), ("dtype", dtype), ("threads", threads),

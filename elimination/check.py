@@ -45,13 +45,16 @@ class CheckResult:
     ``holds``: all residuals are zero (to 50-digit rounding);
     ``sensitive[p]``: perturbing parameter ``p`` by 1/7 makes ``r`` non-zero
     at some point; ``witness``: the known jets and parameters of the first
-    point where ``r`` does not vanish (``None`` when it holds).
+    point where ``r`` does not vanish (``None`` when it holds); ``zero[i]``:
+    ``r`` vanishes at point ``i`` (exactly with rational samples — a tiny
+    non-zero exact value is *not* zero, whatever ``residuals[i]`` says).
     """
 
     holds: bool
     residuals: tuple[float, ...]
     sensitive: dict[str, bool] = field(default_factory=dict)
     witness: dict[str, float] | None = None
+    zero: tuple[bool, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -222,12 +225,13 @@ def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> 
     terms = sp.Add.make_args(expr)
     orders = jets_in(expr, frozenset(model.signals))
     params = sorted(s.name for s in expr.free_symbols if s.name in model.parameters)
-    residuals, witness, holds = [], None, True
+    residuals, witness, holds, zeros = [], None, True, []
     sensitive = {p: False for p in params}
     for i in range(points):
         vals = sample_jets(model, orders, seed + i)
         zero, rel = _evaluate(terms, vals)
         residuals.append(rel)
+        zeros.append(zero)
         holds = holds and zero
         if not zero and witness is None:
             names = {jet(n, k) for n, top in orders.items() for k in range(top + 1)} | \
@@ -240,7 +244,7 @@ def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> 
                 moved[constant(p)] = vals[constant(p)] * (1 + PERTURB)
                 sensitive[p] = not _is_zero(terms, moved)
     return CheckResult(holds=holds, residuals=tuple(residuals),
-                       sensitive=sensitive, witness=witness)
+                       sensitive=sensitive, witness=witness, zero=tuple(zeros))
 
 
 def expr_of(node: dict) -> sp.Expr:

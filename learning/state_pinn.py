@@ -87,7 +87,11 @@ def _fit(bundle, data, config, device, dtype, progress):
         d = _direct_output(e.expr, unknowns)
         if d and d[1] in unknowns:
             direct[d[1]] = d[0]
+    measured_std = [float(torch.sqrt(((lay.values[o] - (lay.values[o] * lay.w_data).sum()) ** 2 * lay.w_data).sum()))
+                    for o in sorted(set(direct.values()))]
     for j, u in enumerate(unknowns):
+        if u not in direct and measured_std:
+            std[j] = max(sum(measured_std) / len(measured_std), 1e-12)   # a start; refined by the log-scale
         if u in direct:
             v = lay.values[direct[u]]
             m = float((v * lay.w_data).sum())
@@ -114,7 +118,7 @@ def _fit(bundle, data, config, device, dtype, progress):
     use_varpro = config.varpro and lphys.affine
     pvars = torch.nn.Parameter(torch.tensor([lphys.guess[n] / gscale[n] for n in names], dtype=dtype,
                                             device=device), requires_grad=not use_varpro)
-    state = {"values": dict(lphys.guess), "fixed": False}
+    state = {"values": dict(lphys.guess), "data_boost": 1.0}
 
     def params_now():
         if use_varpro:
@@ -163,14 +167,10 @@ def _fit(bundle, data, config, device, dtype, progress):
     def joint(idx, wd, wc):
         jets = jets_at(idx)
         ly = data_loss(jets, wd)
-        if state["fixed"]:
-            params = {n: torch.as_tensor(lphys.guess[n], dtype=dtype, device=device) for n in names}
-        else:
-            if use_varpro:
-                state["values"] = lphys.solve(jets, wc)
-            params = params_now()
-        lr_ = lphys.loss(jets, params, wc)
-        return config.w_y * ly + config.w_r * lr_, {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
+        if use_varpro:
+            state["values"] = lphys.solve(jets, wc)
+        lr_ = lphys.loss(jets, params_now(), wc)
+        return config.w_y * state["data_boost"] * ly + config.w_r * lr_, {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
 
     history: dict = {}
     trainer = Trainer(list(net.parameters()) + [log_scale, pvars], report, history, progress=progress,
@@ -191,13 +191,12 @@ def _fit(bundle, data, config, device, dtype, progress):
         trainer.lbfgs("warm-up L-BFGS", lambda: (lambda l: (l, {"loss_y": float(l.detach())}))(
             data_loss(jets_at(full[0]), full[1])), config.warmup_lbfgs, config.tol, config.patience,
             params=list(net.parameters()))
-        # physics warm-up: unmeasured unknowns made consistent with the equations at the guessed parameters
-        # (otherwise the projected parameters latch onto the trivial Fc = 0, alpha = 0 solution)
+        # physics warm-up: the data term weighted 100x, so the unmeasured unknowns become consistent with the
+        # equations while the measured ones stay on the data (equal weights at once pull them off the data)
         rescale()
-        state["fixed"] = True
-        trainer.lbfgs("physics warm-up", lambda: joint(*full), config.warmup_lbfgs, config.tol, config.patience,
-                      params=list(net.parameters()) + [log_scale])
-        state["fixed"] = False
+        state["data_boost"] = 100.0
+        trainer.lbfgs("physics warm-up", lambda: joint(*full), config.warmup_lbfgs, config.tol, config.patience)
+        state["data_boost"] = 1.0
         rescale()
         trainer.adam("joint", joint_batch, config.epochs, batches, config.lr, gen, config.tol, config.patience)
         rescale()

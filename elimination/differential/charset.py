@@ -46,11 +46,13 @@ class Inconsistent(Exception):
 
 @dataclass
 class Hooks:
-    """Budget hooks: ``tick(stage)`` (time), ``size(poly, stage)`` (terms), ``order(j)``."""
+    """Budget hooks: ``tick(stage)`` (time), ``size(poly, stage)`` (terms), ``order(j)``,
+    ``work(n)`` (a pseudo-division step about to form ``n`` monomial products)."""
 
     tick: Callable[[str], None] = lambda stage: None
     size: Callable[[object, str], None] = lambda poly, stage: None
     order: Callable[[int], None] = lambda j: None
+    work: Callable[[int], None] = lambda n: None
 
 
 def characteristic_set(ring: JetRing, ranking: Ranking, system: list, hooks: Hooks | None = None,
@@ -79,7 +81,8 @@ def characteristic_set(ring: JetRing, ranking: Ranking, system: list, hooks: Hoo
         hooks.tick("differential reduction")
 
     def red(p, chain):
-        return reduce(ring, ranking, p, chain, normalise=normalise, check=check, order_check=hooks.order)
+        return reduce(ring, ranking, p, chain, normalise=normalise, check=check, order_check=hooks.order,
+                      guard=hooks.work)
 
     nonzero: list = []   # initials and separants that involve jets (assumed non-zero)
 

@@ -54,25 +54,28 @@ def make_element(ring: JetRing, ranking: Ranking, f) -> ChainElement:
                         derivatives=[f])
 
 
-def prem(f, g, index: int, degree: int, initial):
+def prem(f, g, index: int, degree: int, initial, guard=None):
     """Sparse pseudo-remainder of ``f`` by ``g`` in variable ``index``.
 
     ``g`` has degree ``degree`` and leading coefficient ``initial`` in that
     variable. Each step multiplies by ``initial`` once and lowers the degree of
     ``f`` by one, so the multiplier is ``initial^(deg f - degree + 1)`` at most.
+    ``guard(n)`` is called before each step with ``n``, the number of monomial
+    products the step will form (FLINT multiplications cannot be interrupted,
+    so a budget must refuse a step before it starts).
     """
     n = f.degrees()[index]
     if n < degree:
         return f
-    x = None
     tail = g - initial * _power(f, index, degree)
     while n >= degree and not f.is_zero():
         c = JetRing.coeff(f, index, n)
+        if guard is not None:
+            guard(len(initial) * len(f) + len(c) * len(tail))
         xn = _power(f, index, n)
         shift = _power(f, index, n - degree)
         f = initial * (f - c * xn) - c * shift * tail
         n = f.degrees()[index] if not f.is_zero() else -1
-    del x
     return f
 
 
@@ -97,13 +100,14 @@ def is_reduced(ring: JetRing, f, element: ChainElement) -> bool:
 
 
 def reduce(ring: JetRing, ranking: Ranking, f, chain: list[ChainElement], *, normalise=None,
-           check=None, order_check=None):
+           check=None, order_check=None, guard=None):
     """Differential pseudo-remainder of ``f`` by ``chain`` (reduced with respect to every element).
 
     ``normalise(p)`` is applied after each division step (e.g. content
     removal); ``check(p)`` is a budget hook called after every step;
     ``order_check(j)`` is called before a ``j``-th derivative of a chain
-    element is formed.
+    element is formed; ``guard(n)`` before each pseudo-division step (see
+    :func:`prem`).
     """
     by_name = {e.name: e for e in chain}
     while not f.is_zero():
@@ -122,7 +126,7 @@ def reduce(ring: JetRing, ranking: Ranking, f, chain: list[ChainElement], *, nor
         if order_check is not None:
             order_check(j)
         dj = e.derivative(ring, j)
-        f = prem(f, dj, i, 1, e.separant)
+        f = prem(f, dj, i, 1, e.separant, guard)
         if normalise is not None:
             f = normalise(f)
         if check is not None:
@@ -131,7 +135,7 @@ def reduce(ring: JetRing, ranking: Ranking, f, chain: list[ChainElement], *, nor
         if f.is_zero():
             break
         if f.degrees()[e.leader] >= e.degree:
-            f = prem(f, e.poly, e.leader, e.degree, e.initial)
+            f = prem(f, e.poly, e.leader, e.degree, e.initial, guard)
             if normalise is not None:
                 f = normalise(f)
             if check is not None:

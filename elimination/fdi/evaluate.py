@@ -39,7 +39,7 @@ Jet = tuple[str, int]
 #: Samples per block for blocked evaluation (work arrays of 8 * BLOCK bytes stay in L1/L2).
 BLOCK = 4096
 #: Sums of at least this many terms are evaluated as one matrix-vector product of their monomials.
-DOT_MIN = 24
+DOT_MIN = 8
 
 
 def _as_fraction(value: float | int | Fraction, what: str) -> Fraction:
@@ -87,31 +87,6 @@ def exact_value(node: A.Node, point: Mapping[Jet, Fraction | int], parameters: M
     return A.fold(node, num=lambda q: q, sig=lambda n, d: fr(point[(n, d)]),
                   par=lambda n: fr(parameters[n]), const=lambda n: fr(constants[n]),
                   add=lambda args: sum(args, Fraction(0)), mul=mul, pow=lambda b, n: b ** n)
-
-
-def partial(node: A.Node, jet: Jet) -> A.Node | None:
-    """The AST of ``∂ node / ∂ jet`` (jets are independent variables), or None when it is identically 0."""
-    if "sig" in node:
-        return A.num(1) if (node["sig"], node["d"]) == tuple(jet) else None
-    op = node.get("op")
-    if op is None:
-        return None
-    args = node["args"]
-    if op == "add":
-        terms = [d for d in (partial(a, jet) for a in args) if d is not None]
-        return A.add(*terms) if terms else None
-    if op == "mul":
-        terms = []
-        for i, a in enumerate(args):
-            d = partial(a, jet)
-            if d is not None:
-                terms.append(A.mul(*(list(args[:i]) + [d] + list(args[i + 1:]))))
-        return A.add(*terms) if terms else None
-    base, n = args[0], int(args[1]["num"])
-    d = partial(base, jet)
-    if d is None:
-        return None
-    return A.mul(A.num(n), A.pow_(base, n - 1), d)
 
 
 # -- lowering: AST -> SSA instructions ----------------------------------------------------------
@@ -225,9 +200,10 @@ def lower(node: A.Node, parameters: Mapping[str, float], constants: Mapping[str,
                       pow=lw.power)
 
     res = None
-    if node.get("op") == "add" and len(node["args"]) >= DOT_MIN:
-        # a large sum of terms c_k * m_k: the monomials m_k are computed (shared prefixes), then
-        # one matrix-vector product sums them with their coefficients
+    if node.get("op") == "add":
+        # a sum of terms c_k * m_k: like monomials are merged (their coefficients folded exactly);
+        # the monomials are computed with shared prefixes, then one matrix-vector product sums them
+        # with their coefficients (or, for a few, scale-and-add)
         coef: dict[tuple, Fraction] = {}
         offset = Fraction(0)
         for term in node["args"]:
@@ -248,8 +224,14 @@ def lower(node: A.Node, parameters: Mapping[str, float], constants: Mapping[str,
         if len(monos) >= DOT_MIN:
             lw.code.append(("dot", tuple(monos), tuple(coef[m] for m in monos)))
             res = ("v", len(lw.code) - 1)
-            if offset != 0:
-                res = lw.binary("add", res, ("c", offset))
+        elif monos:
+            res = lw.binary("mul", monos[0], ("c", coef[monos[0]]))
+            for m in monos[1:]:
+                res = lw.binary("add", res, lw.binary("mul", m, ("c", coef[m])))
+        else:
+            res = ("c", Fraction(0))
+        if offset != 0:
+            res = lw.binary("add", res, ("c", offset))
     if res is None:
         res = sub(node)
     # dead-code elimination (a product folded to 0 leaves unused loads) and float rounding

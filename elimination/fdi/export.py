@@ -31,15 +31,17 @@ from .thresholds import Calibration
 
 _DRIVER = '''
 
-def _blocked(fn, n_work, xs, n, block=BLOCK):
+def _blocked(fn, n_work, coef, xs, n, block=BLOCK):
     out = np.empty(n)
     work = [np.empty(block) for _ in range(n_work)]
+    rows = np.empty((len(coef), block))
     for s in range(0, n, block):
         e = min(s + block, n)
         if e - s == block:
-            fn([x[s:e] for x in xs], out[s:e], work)
+            fn([x[s:e] for x in xs], out[s:e], work, rows, coef)
         else:
-            fn([x[s:e] for x in xs], out[s:e], [w[: e - s] for w in work])
+            m = e - s
+            fn([x[s:e] for x in xs], out[s:e], [w[:m] for w in work], np.empty((len(coef), m)), coef)
     return out
 
 
@@ -49,7 +51,7 @@ def evaluate(jets, names=None):
     for name in (ARRS if names is None else names):
         if name not in _PROGRAMS:
             raise KeyError(f"no ARR named {name!r}; this module has {', '.join(ARRS)}")
-        fn, n_work, needed = _PROGRAMS[name]
+        fn, n_work, needed, coef = _PROGRAMS[name]
         missing = [j for j in needed if j not in jets]
         if missing:
             raise KeyError(f"{name} needs jets {missing}")
@@ -57,7 +59,7 @@ def evaluate(jets, names=None):
         n = len(xs[0]) if xs else len(next(iter(jets.values())))
         if any(x.shape != (n,) for x in xs):
             raise ValueError("jet arrays must be 1-D and of equal length")
-        out[name] = _blocked(fn, n_work, xs, n)
+        out[name] = _blocked(fn, n_work, coef, xs, n)
     return out
 
 
@@ -120,8 +122,8 @@ def residuals(t, signals, jump_times=None):
         cov = savgol_unit_covariance(t, window, group["degree"], max(group["orders"].values()))
         for name in group["arrs"]:
             g = {}
-            for jet, (fn, n_work, needed) in _PARTIALS[name].items():
-                g[jet] = _blocked(fn, n_work, [jets[j] for j in needed], len(t))
+            for jet, (fn, n_work, needed, coef) in _PARTIALS[name].items():
+                g[jet] = _blocked(fn, n_work, coef, [jets[j] for j in needed], len(t))
             scale = residual_scale(g, sigmas, {x: cov for x in group["orders"]}) if g else np.zeros(len(t))
             statistic[name] = normalise(values[name], scale, valid[name])
     values = {n: values[n] for n in ARRS}
@@ -220,11 +222,13 @@ def export_python(generator: ResidualGenerator, calibration: Calibration | None 
         src = comp.source.replace("def _arr(", f"def _arr_{i}(", 1)
         body.append(f"# {name}: {re.sub(r'[^ -~]', '?', generator.bundle.arr(name).text)[:200]}")
         body.append(src)
-        programs.append(f"    {name!r}: (_arr_{i}, {comp.n_work}, {list(comp.jets)!r}),")
+        body.append(f"_C_{i} = np.array({list(comp.coefficients)!r}, dtype=float)")
+        programs.append(f"    {name!r}: (_arr_{i}, {comp.n_work}, {list(comp.jets)!r}, _C_{i}),")
         entries = []
         for j, (jet, p) in enumerate(generator.partials[name].items() if normalise else ()):
             body.append(p.source.replace("def _arr(", f"def _arr_{i}_d{j}(", 1))
-            entries.append(f"{jet!r}: (_arr_{i}_d{j}, {p.n_work}, {list(p.jets)!r})")
+            body.append(f"_C_{i}_d{j} = np.array({list(p.coefficients)!r}, dtype=float)")
+            entries.append(f"{jet!r}: (_arr_{i}_d{j}, {p.n_work}, {list(p.jets)!r}, _C_{i}_d{j})")
         partials.append(f"    {name!r}: {{{', '.join(entries)}}},")
     body.append("_PROGRAMS = {\n" + "\n".join(programs) + "\n}")
     body.append("_PARTIALS = {\n" + "\n".join(partials) + "\n}")

@@ -25,7 +25,8 @@ from ..ast import ArrBundle
 from ..errors import DataError, FormatError
 from . import kernels as K
 from .differentiators import Differentiator, make_differentiator
-from .evaluate import BLOCK, CompiledArr, partial
+from .evaluate import BLOCK, CompiledArr
+from .sensitivity import partial
 
 
 @dataclass

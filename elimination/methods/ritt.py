@@ -38,6 +38,11 @@ from ..jets import jets_in
 from .base import Budget, Clock, EliminationMethod, EliminationProblem, register
 
 
+#: optimistic speed of FLINT sparse multiplication; a step that would overrun the time budget even
+#: at this speed is refused before it starts (FLINT calls cannot be interrupted)
+PRODUCTS_PER_SECOND = 5e6
+
+
 def problem_polynomials(problem: EliminationProblem) -> list[tuple[str, sp.Expr]]:
     """``(equation name, residual)`` of the problem's equations (all of the model for whole-model)."""
     model = problem.model
@@ -106,7 +111,13 @@ class Ritt(EliminationMethod):
 
     def eliminate(self, problem: EliminationProblem, budget: Budget = Budget()) -> list[sp.Expr]:
         result = self.characteristic_set(problem, budget)
-        return [canonical_expr(result.ring, e.poly) for e in result.io_elements()]
+        io = result.io_elements()
+        if not io:
+            raise EliminationError(
+                "the characteristic set has no element free of unknowns: the equations determine the "
+                "unknowns without any redundancy", where=f"ritt on {problem.name}",
+                fix="use an MSO from `rpinn structure`, or add a measured output")
+        return [canonical_expr(result.ring, e.poly) for e in io]
 
     def characteristic_set(self, problem: EliminationProblem, budget: Budget = Budget(), *,
                            min_order: int = 0, every_signal: bool = False):
@@ -135,7 +146,15 @@ class Ritt(EliminationMethod):
                     f"expression size budget exceeded: {len(poly)} terms > {budget.max_terms} during {stage}",
                     where=clock.what, fix="raise the expression budget, or try another --method")
 
-        hooks = Hooks(tick=clock.check, size=size,
+        def work(n):
+            remaining = budget.seconds - clock.elapsed()
+            if n > PRODUCTS_PER_SECOND * max(remaining, 0.0):
+                raise BudgetExceededError(
+                    f"time budget of {budget.seconds:g} s exceeded: the next pseudo-division step "
+                    f"(about {n:.2g} monomial products) cannot finish in the {max(remaining, 0):.3g} s left",
+                    where=clock.what, fix="raise it with --budget-seconds, or try another --method")
+
+        hooks = Hooks(tick=clock.check, size=size, work=work,
                       order=lambda j: clock.check_order(j, "prolongation of a chain element"))
         while True:
             ring = JetRing(signals, top, coeffs)

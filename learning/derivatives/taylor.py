@@ -27,24 +27,31 @@ import torch
 from .base import DerivativeEngine, register
 
 
-def tanh_series(x: list[torch.Tensor]) -> list[torch.Tensor]:
-    """Normalised Taylor coefficients of ``tanh`` of a series ``x[0..q]``."""
+def tanh_series(x: list) -> list[torch.Tensor]:
+    """Normalised Taylor coefficients of ``tanh`` of a series ``x[0..q]``.
+
+    ``x[k]`` may be ``None`` for a coefficient known to be zero (skipped). Products are fused
+    (``torch.addcmul``) to keep the number of temporaries low.
+    """
     q = len(x) - 1
-    y = [torch.tanh(x[0])]
-    z = [1.0 - y[0] * y[0]]
+    y0 = torch.tanh(x[0])
+    y = [y0]
+    z = [1.0 - y0 * y0]
     for k in range(1, q + 1):
-        acc = x[1] * z[k - 1]
-        for j in range(2, k + 1):
-            acc = acc + j * x[j] * z[k - j]
-        y.append(acc / k)
+        acc = None
+        for j in range(1, k + 1):
+            if x[j] is None:
+                continue
+            acc = x[j] * z[k - j] * (j / k) if acc is None else torch.addcmul(acc, x[j], z[k - j], value=j / k)
+        y.append(acc if acc is not None else torch.zeros_like(y0))
         if k < q:
-            s = y[0] * y[k]
+            # z_k = -sum_{i=0}^{k} y_i y_{k-i}, using the symmetry of the sum
+            s = y[0] * y[k] * -2.0
             for i in range(1, (k + 1) // 2):
-                s = s + y[i] * y[k - i]
-            s = 2.0 * s
+                s = torch.addcmul(s, y[i], y[k - i], value=-2.0)
             if k % 2 == 0:
-                s = s + y[k // 2] * y[k // 2]
-            z.append(-s)
+                s = torch.addcmul(s, y[k // 2], y[k // 2], value=-1.0)
+            z.append(s)
     return y
 
 
@@ -64,13 +71,14 @@ class TaylorEngine(DerivativeEngine):
         else:
             # the input series is x + h*e_time: coefficient 1 is one row of W, the same for every point
             h1 = w0[:, time_col:time_col + 1, :].expand(S, M, -1)
-            zeros = [torch.zeros_like(h0)] * (order - 1)
-            h = torch.stack([h0, h1, *zeros])
+            h = [h0, h1] + [None] * (order - 1)          # higher input coefficients are exactly zero
         for li in range(1, len(layers)):
-            series = tanh_series(list(h.unbind(0)))
+            series = tanh_series(h if isinstance(h, list) else list(h.unbind(0)))
             w, b = layers[li]
             # one batched matmul for all coefficients: (q+1, S, M, a) @ (S, a, b)
             h = torch.matmul(torch.stack(series), w)
             h = torch.cat([h[:1] + b, h[1:]]) if order else h + b
+        if isinstance(h, list):                            # a network without hidden layers
+            h = torch.stack([c if c is not None else torch.zeros_like(h[0]) for c in h])
         fact = torch.tensor([math.factorial(k) for k in range(order + 1)], dtype=x.dtype, device=x.device)
         return h * fact.view(-1, 1, 1, 1)

@@ -36,8 +36,11 @@ def run(argv, capsys):
 def test_learn_bundle_and_csv(files, tmp_path, capsys):
     b, csv = files
     res, plots = tmp_path / "result.json", tmp_path / "figs"
+    cfg = tmp_path / "cfg.json"
+    cfg.write_text(json.dumps({"hidden": [16, 16], "warmup_epochs": 20, "warmup_lbfgs": 100, "lbfgs_iters": 200,
+                               "batch_size": 128}))
     code, out, err = run(["learn", str(b), "--data", str(csv), "--epochs", "5", "-o", str(res),
-                          "--plots", str(plots)], capsys)
+                          "--plots", str(plots), "--config", str(cfg)], capsys)
     assert code == 0, err
     assert "parameter" in out and "rel. error" in out
     d = json.loads(res.read_text())
@@ -61,6 +64,10 @@ def test_learn_errors_are_one_line(files, tmp_path, capsys):
     assert code == 1 and "missing column" in err
     code, out, err = run(["learn", str(b), "--data", str(csv), "--device", "cuda:x9"], capsys)
     assert code == 1 and err.startswith("error: ")
+    cfg = tmp_path / "cfg.json"
+    cfg.write_text('{"hiden": [3]}')
+    code, out, err = run(["learn", str(b), "--data", str(csv), "--config", str(cfg)], capsys)
+    assert code == 1 and "unknown configuration keys ['hiden']" in err
 
 
 @pytest.mark.skipif(importlib.util.find_spec("rpinn.elimination.derive") is None, reason="derive() not available")

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from rpinn.elimination import ast as A
 from rpinn.elimination.errors import FormatError
-from rpinn.elimination.fdi.evaluate import CompiledArr, emit, exact_value, lower
+from rpinn.elimination.fdi.evaluate import DOT_MIN, CompiledArr, emit, exact_value, lower
 
 SIGNALS = [("y", 0), ("y", 1), ("y", 2), ("u", 0), ("u", 1)]
 PARS = {"a": 0.7, "b": -1.3}
@@ -72,7 +72,12 @@ def test_large_sums_use_one_matrix_vector_product_and_stay_exact(poly, seed):
     """Sums of >= DOT_MIN terms go through the monomial rows + dot path; same bound as above."""
     expr = A.add(*[A.mul(A.num(c), A.par("a"), *[A.sig(*j) for j in js]) if js else A.num(c) for c, js in poly])
     comp = CompiledArr("R", expr, PARS, CONSTS, block=5)
-    assert any(ins[0] == "dot" for ins in comp.program.code) or len({tuple(sorted(js)) for _, js in poly}) < 24
+    summed: dict = {}
+    for c, js in poly:
+        if js:
+            summed[tuple(sorted(js))] = summed.get(tuple(sorted(js)), 0) + c
+    uses_dot = any(ins[0] == "dot" for ins in comp.program.code)
+    assert uses_dot == (sum(1 for c in summed.values() if c != 0) >= DOT_MIN)
     rng = np.random.default_rng(seed)
     n = 13
     jets = {j: rng.uniform(-2, 2, n) for j in SIGNALS}
@@ -100,8 +105,9 @@ def test_common_subexpressions_are_computed_once():
     e = A.add(A.mul(A.num(2), sq), A.mul(A.num(3), sq), A.mul(A.sig("u", 0), A.sig("y", 0)),
               A.mul(A.sig("y", 0), A.sig("u", 0)))
     prog = lower(e, {}, {})
-    # y+u, (y+u)^2, *2, *3, y*u (shared), then 3 additions: 8 operations (no CSE would need 11)
-    assert prog.n_ops == 8
+    # like terms merged: 5*(y+u)^2 + 2*y*u -> y+u, square, y*u, two scalings, one addition (6 operations;
+    # without CSE and merging 11)
+    assert prog.n_ops == 6
     comp = CompiledArr("R", e, {}, {})
     y, u = np.array([1.0, 2.0]), np.array([3.0, -1.0])
     np.testing.assert_allclose(comp({("y", 0): y, ("u", 0): u}), 5 * (y + u) ** 2 + 2 * u * y)
@@ -134,7 +140,9 @@ def test_coefficients_are_folded_exactly_then_rounded_once():
 def test_emitted_code_uses_positions_not_names():
     e = A.add(A.mul(A.sig("np", 1), A.sig("t", 0)), A.sig("_o", 0))
     src, _, _ = emit(lower(e, {}, {}), "_f")
-    assert "np" not in src.replace("_np", "") and "t," not in src
+    # the same structure with other names gives the same source: names never reach the code
+    other = A.add(A.mul(A.sig("alpha", 1), A.sig("beta", 0)), A.sig("gamma", 0))
+    assert emit(lower(other, {}, {}), "_f")[0] == src
     comp = CompiledArr("R", e, {}, {})
     r = comp({("np", 1): np.array([2.0]), ("t", 0): np.array([3.0]), ("_o", 0): np.array([1.0])})
     assert r[0] == 7.0
@@ -155,3 +163,51 @@ def test_missing_values_and_jets_are_errors():
         comp({("u", 0): np.zeros(3)})
     with pytest.raises(FormatError):
         CompiledArr("ARR7", {"op": "div", "args": [A.num(1), A.num(2)]}, {}, {})
+
+
+def degree(node) -> int:
+    if "sig" in node:
+        return 1
+    if "op" not in node:
+        return 0
+    if node["op"] == "add":
+        return max(degree(a) for a in node["args"])
+    if node["op"] == "mul":
+        return sum(degree(a) for a in node["args"])
+    return degree(node["args"][0]) * int(node["args"][1]["num"])
+
+
+@settings(max_examples=60, deadline=None)
+@given(expr=exprs, seed=st.integers(0, 2 ** 32 - 1), jet=st.sampled_from(SIGNALS))
+def test_partial_derivative_is_exact(expr, seed, jet):
+    """d expr / d jet from the AST equals the derivative of the exact interpolating polynomial
+    through deg + 1 exact values of expr along that jet (exact for polynomials)."""
+    from hypothesis import assume
+
+    from rpinn.elimination.fdi.sensitivity import partial
+    deg = degree(expr)
+    assume(deg <= 12)
+    rng = np.random.default_rng(seed)
+    point = {j: Fraction(int(rng.integers(-20, 21)), 7) for j in SIGNALS}
+    d = partial(expr, jet)
+    got = exact_value(d, point, PARS, CONSTS) if d is not None else Fraction(0)
+    x0 = point[jet]
+    nodes = [x0 + k for k in range(deg + 1)]
+    vals = [exact_value(expr, {**point, jet: x}, PARS, CONSTS) for x in nodes]
+    want = Fraction(0)
+    for k, xk in enumerate(nodes):  # L_k'(x0) by the product rule
+        den = Fraction(1)
+        for j, xj in enumerate(nodes):
+            if j != k:
+                den *= xk - xj
+        num = Fraction(0)
+        for i in range(len(nodes)):
+            if i == k:
+                continue
+            prod = Fraction(1)
+            for j, xj in enumerate(nodes):
+                if j not in (k, i):
+                    prod *= x0 - xj
+            num += prod
+        want += vals[k] * num / den
+    assert got == want

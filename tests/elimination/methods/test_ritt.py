@@ -196,3 +196,17 @@ def test_linear_systems_give_the_transfer_function(a, b, c):
     m = _linear_model(a, b, c)
     (rel,) = Ritt().eliminate(whole(m))
     assert same_up_to_factor(rel, ref, m.signals)
+
+
+def test_a_step_that_cannot_finish_in_time_is_refused(monkeypatch):
+    """FLINT multiplications cannot be interrupted: the budget refuses them before they start."""
+    import rpinn.elimination.methods.ritt as ritt_module
+    monkeypatch.setattr(ritt_module, "PRODUCTS_PER_SECOND", 1e-3)
+    with pytest.raises(BudgetExceededError, match="pseudo-division step"):
+        Ritt().eliminate(whole(load("friction")), Budget(seconds=5))
+
+
+def test_no_redundancy_is_a_clear_error():
+    m = load("friction")
+    with pytest.raises(EliminationError, match="no element free of unknowns"):
+        Ritt().eliminate(EliminationProblem(m, "just-determined", ("e1", "e2", "e3", "e4", "e5", "e6")))
