@@ -13,7 +13,8 @@ from rpinn.elimination.methods import REGISTRY
 @click.option("--mso", "msos", multiple=True, metavar="NAME",
               help="Only this MSO (repeatable); names as in `rpinn structure`.")
 @click.option("--whole-model", is_flag=True, help="Input-output equations of the whole model (no MSO split).")
-@click.option("--format", "fmt", type=click.Choice(["text", "latex", "json"]), default="text", show_default=True)
+@click.option("--format", "fmt", type=click.Choice(["text", "latex", "json"]), default="text", show_default=True,
+              help="text: readable report; latex: align* blocks; json: the ARR bundle (docs/arr-format.md).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), default=None,
               help="Write to this file instead of stdout.")
 @click.option("--budget-seconds", type=click.FloatRange(min=0, min_open=True), default=60.0, show_default=True,

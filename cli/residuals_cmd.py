@@ -107,7 +107,7 @@ def fdi_options(fn):
                      help="Savitzky-Golay window in samples (odd; default 4 % of the record)."),
         click.option("--degree", type=int, default=None,
                      help="Savitzky-Golay polynomial degree (default: highest order needed, at least 2)."),
-        click.option("--quantile", type=float, default=None, help="Threshold quantile of |r| on fault-free data (0.999)."),
+        click.option("--quantile", type=float, default=None, help="Threshold quantile of |residual statistic| on fault-free data (0.999)."),
         click.option("--margin", type=float, default=None, help="Threshold margin factor (2)."),
         click.option("--persistence", type=int, default=None, help="Samples in a row above threshold to alarm (1)."),
     ]

@@ -8,7 +8,7 @@ from __future__ import annotations
 import re
 from fractions import Fraction
 
-from .ast import Arr, ArrBundle, Node
+from .ast import ArrBundle, Node
 
 _GREEK = {"alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa", "lambda",
           "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "upsilon", "phi", "chi", "psi", "omega",
@@ -108,7 +108,10 @@ def expr_latex(node: Node) -> list[str]:
                 else:
                     lead = _num_latex(v) + " "
             return lead + " ".join(go(a, 2) for a in rest)
-        return f"{go(args[0], 3)}^{{{args[1]['num']}}}"
+        base = go(args[0], 3)
+        if "^" in base:   # y^{(4)} squared: no double superscript
+            base = f"\\left({base}\\right)"
+        return f"{base}^{{{args[1]['num']}}}"
 
     def _signed(t: str) -> str:
         return f"- {t[1:]}" if t.startswith("-") else f"+ {t}"
@@ -145,4 +148,4 @@ def render(bundle: ArrBundle, fmt: str) -> str:
     raise ValueError(f"unknown format {fmt!r}")
 
 
-__all__ = ["render", "render_text", "render_latex", "expr_latex", "latex_name", "Arr"]
+__all__ = ["render", "render_text", "render_latex", "expr_latex", "latex_name"]

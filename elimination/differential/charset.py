@@ -36,6 +36,11 @@ from .reduction import ChainElement, is_reduced, make_element, reduce
 from .ring import JetRing
 
 
+#: remainders larger than this (terms) are not factored (FLINT factoring cannot be interrupted);
+#: they enter the chain as they are, which is sound but may keep spurious factors
+FACTOR_LIMIT = 20_000
+
+
 class Inconsistent(Exception):
     """The system reduces to a non-zero element of the coefficient field (no generic solution)."""
 
@@ -87,7 +92,7 @@ def characteristic_set(ring: JetRing, ranking: Ranking, system: list, hooks: Hoo
     nonzero: list = []   # initials and separants that involve jets (assumed non-zero)
 
     def essential(r, chain):
-        if not factor:
+        if not factor or len(r) > FACTOR_LIMIT:
             return ring.primitive(r, full=True)
         return essential_factor(ring, r, lambda: _nonzero_factors(ring, [red(h, chain) for h in nonzero]))
 

@@ -205,7 +205,7 @@ class SavitzkyGolay(Differentiator):
         return float((self.effective_window(len(t)) // 2 + 1) * np.max(np.diff(t)))
 
     def edge(self, n):
-        return self.effective_window(n) // 2
+        return self.effective_window(n)
 
     def valid(self, t, jump_times, orders):
         t = np.asarray(t, dtype=float)

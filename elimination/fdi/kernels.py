@@ -213,10 +213,13 @@ def savgol_jets(t, signals, orders, window, degree):
 
 
 def savgol_valid(t, jump_times, window):
-    """True where local fits of ``window`` samples see neither an input jump nor a record edge."""
+    """True where local fits of ``window`` samples see no input jump, and not within one window of
+    the record's ends (the off-centre fits of the first and last half-window are noisier than the
+    normalisation assumes, and a record often starts in a switch-on transient whose smoothing bias
+    the noise model does not cover)."""
     m = window // 2
     radius = (m + 1) * float(np.max(np.diff(t)))
-    return ~(jump_mask(t, jump_times, radius) | edge_mask(len(t), m))
+    return ~(jump_mask(t, jump_times, radius) | edge_mask(len(t), window))
 
 
 def noise_sigma(x, t=None):
@@ -284,7 +287,7 @@ def residual_scale(partials, sigmas, covariances):
     return np.sqrt(s2) * np.ones(1)
 
 
-def normalise(r, scale, valid, floor_ratio=1e-3):
+def normalise(r, scale, valid, floor_ratio=0.25):
     """``r / max(scale, floor)``; ``floor`` is ``floor_ratio`` times the median valid scale (1 if that is 0)."""
     scale = np.broadcast_to(scale, r.shape)
     ok = valid & np.isfinite(scale)

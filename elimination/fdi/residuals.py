@@ -272,8 +272,8 @@ class ResidualGenerator:
                     r = self.compiled[name](jets, n=len(t))
                 values[name] = r
                 valid[name] = base & np.isfinite(r)
-            cov = diff.unit_covariance(t, orders) if self.normalise else None
-            if cov is None:
+            cov = diff.unit_covariance(t, orders) if (self.normalise and scale_all is not None) else None
+            if cov is None:  # normalisation is all or nothing across the ARRs
                 scale_all = None
                 continue
             if noise is None:
@@ -282,8 +282,7 @@ class ResidualGenerator:
             for name in names:
                 with np.errstate(all="ignore"):
                     g = {j: p(jets, n=len(t)) for j, p in self.partials[name].items()}
-                    if scale_all is not None:
-                        scale_all[name] = K.residual_scale(g, noise, covs) if g else np.zeros(len(t))
+                    scale_all[name] = K.residual_scale(g, noise, covs) if g else np.zeros(len(t))
         values = {n: values[n] for n in self.names}
         valid = {n: valid[n] for n in self.names}
         desc = self.groups[0][0].resolved(len(t), self.groups[0][2])

@@ -4,7 +4,8 @@ Algorithm
 ---------
 1. Prolong the MSO's equations as planned (or, for a whole model, every
    equation uniformly to order ``k = 0, 1, …`` until the first order whose
-   basis has elements free of unknowns; those are returned — for a model
+   basis has elements free of unknowns; the completed basis's unknown-free
+   elements are returned — for a model
    with several outputs that may be fewer than one io-equation per output,
    and the next uniform order is usually far too expensive: use ``ritt``
    for the complete set).
@@ -47,10 +48,6 @@ from ._factors import essential_part
 from ._ring import Ring, free_of, primitive, to_canonical
 from ._system import ProlongedSystem, prolonged_system, sort_relations, time_limit, uniform_system
 from .base import Budget, Clock, EliminationMethod, EliminationProblem, register
-
-
-def _divides(a: tuple, b: tuple) -> bool:
-    return all(map(int.__le__, a, b))
 
 
 def _lcm(a: tuple, b: tuple) -> tuple:
@@ -211,7 +208,8 @@ class Groebner(EliminationMethod):
 
     # -- one prolonged system -> relations --------------------------------
     def _relations(self, system: ProlongedSystem, problem: EliminationProblem, clock: Clock,
-                   budget: Budget, where: str) -> list[sp.Expr]:
+                   budget: Budget, where: str, complete: bool | None = None) -> list[sp.Expr]:
+        complete = self.complete if complete is None else complete
         model = problem.model
         unknowns = _order_unknowns(system.unknown_jets)
         if self.coefficients == "field":
@@ -236,7 +234,7 @@ class Groebner(EliminationMethod):
         def found(h):
             return free_of(ring, h, unknown_idx) and bool(ring.support(h) & signal_idx)
 
-        basis = buchberger(ring, polys, clock, budget, where, stop=None if self.complete else found)
+        basis = buchberger(ring, polys, clock, budget, where, stop=None if complete else found)
         out = []
         for g in basis:
             if free_of(ring, g, unknown_idx) and ring.support(g) & signal_idx:
@@ -274,7 +272,9 @@ class Groebner(EliminationMethod):
             return out
         # whole model: prolong uniformly until an unknown-free basis element appears
         for k in range(budget.max_order + 1):
-            out = self._relations(uniform_system(problem, k, clock), problem, clock, budget, where)
+            # complete basis: every unknown-free element of the first productive order (cheap at
+            # that order, and it may hold one io-equation per output, e.g. dc_motor)
+            out = self._relations(uniform_system(problem, k, clock), problem, clock, budget, where, complete=True)
             if out:
                 return out
         raise BudgetExceededError(f"prolongation order budget exceeded: no relation up to order {budget.max_order}",

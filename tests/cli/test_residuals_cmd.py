@@ -109,3 +109,15 @@ def test_export_module_matches_the_command(records, tmp_path):
         assert det[name]["threshold"] == pytest.approx(v["threshold"], rel=1e-15)
     assert mod.diagnose([n for n, d in det.items() if d["alarm"]]) == rep["diagnosis"]
     assert np.isfinite(list(mod.PARAMETERS.values())).all()
+
+
+def test_learned_parameters_are_used(records, tmp_path):
+    res = tmp_path / "result.json"
+    res.write_text(json.dumps({"parameters": {"alpha": {"estimate": 199.0, "true": 200.0},
+                                              "b1": {"estimate": 0.0101, "true": 0.01}}}))
+    r = invoke("residuals", "friction", "--data", str(records / "f1.csv"), "--calibrate", str(records / "nominal.csv"),
+               "--bundle", BUNDLE, "--params", str(res), "--param", "b1=0.0102", "--format", "json")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["parameters"] == {"alpha": 199.0, "b1": 0.0102}  # --param overrides the result file
+    assert rep["diagnosis"] == ["f1"]
