@@ -106,8 +106,10 @@ class ArrLoss:
             forms = [f(jets) for f in self.affine_fns]
             parts = []
             for form, scale in zip(forms, self.scales):
-                c = torch.as_tensor(form.get(None, 0.0), dtype=torch.float64).expand_as(weights).reshape(-1)
-                a = {n: torch.as_tensor(form.get(n, 0.0), dtype=torch.float64).expand_as(weights).reshape(-1)
+                c = torch.as_tensor(form.get(None, 0.0), dtype=torch.float64, device=weights.device
+                                    ).expand_as(weights).reshape(-1)
+                a = {n: torch.as_tensor(form.get(n, 0.0), dtype=torch.float64, device=weights.device
+                                        ).expand_as(weights).reshape(-1)
                      * abs(self.guess[n] or 1.0) for n in self.used}
                 parts.append((c.double() / scale, {n: v.double() / scale for n, v in a.items()}))
             if self.residual == "square_of_sum":

@@ -20,8 +20,8 @@ from torch import nn
 PAPER_HIDDEN = (188, 144, 64, 32, 16, 8, 4, 2)
 """The seed paper's architecture (Sec. IV): 8 tanh hidden layers."""
 
-DEFAULT_HIDDEN = (32, 32, 32)
-"""Our default per segment: small, since each segment's signal is smooth."""
+DEFAULT_HIDDEN = (24, 24)
+"""Our default per segment: small, since each segment's signal is smooth (2x24 beat 3x32 on the friction drive)."""
 
 
 class BatchedMLP(nn.Module):

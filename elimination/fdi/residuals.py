@@ -144,9 +144,10 @@ class ResidualGenerator:
         ``σ_r(t) = sqrt(Σ_x σ_x² gᵀ M g)`` (``g`` the residual's gradient with
         respect to the jets of signal ``x``, ``M`` the covariance of the jet
         estimates under unit white noise, ``σ_x`` the noise level estimated
-        from the samples), so that one threshold fits every operating point.
-        Needs a differentiator that knows its noise covariance (savgol);
-        ignored otherwise.
+        from the samples), so that one threshold fits every operating point;
+        ``σ_r`` is floored at a quarter of its median over the record (where the
+        linearisation predicts almost no noise). Needs a differentiator that
+        knows its noise covariance (savgol); ignored otherwise.
 
     Raises
     ------

@@ -140,3 +140,16 @@ def test_detect_jumps_on_a_noisy_staircase(rng):
     assert len(jumps) == 2
     np.testing.assert_allclose(jumps, [0.3, 0.7], atol=1.5e-3)
     assert K.detect_jumps(t, np.sin(t)) == []
+
+
+@settings(max_examples=25, deadline=None)
+@given(coef=st.lists(st.floats(-3, 3), min_size=3, max_size=3), seed=st.integers(0, 2 ** 32 - 1))
+def test_local_fits_are_exact_on_polynomials_on_any_grid(coef, seed):
+    """Non-uniform grid: a degree-2 fit reproduces any quadratic and its derivatives exactly."""
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(rng.uniform(0.5, 1.5, 80)) * 1e-2
+    p = np.polynomial.Polynomial(coef)
+    est = SavitzkyGolay(window=9, degree=2).derivatives(t, p(t), 2)
+    scale = 1.0 + sum(abs(c) for c in coef)
+    for k in range(3):
+        np.testing.assert_allclose(est[k], p.deriv(k)(t), atol=1e-7 * scale * 100 ** k)
