@@ -222,7 +222,11 @@ def main(argv=None):
                 if status == "ok":
                     sizes = ", ".join(str(len(sp.Add.make_args(r))) for r in info[:3])
                     rel = f"{len(info)} ({sizes}{', …' if len(info) > 3 else ''})"
-                elif status in ("error", "budget"):
+                elif status == "budget":
+                    text = str(info)
+                    rel = "budget: " + ("size" if "size" in text else "order" if "order budget" in text
+                                        else "time")
+                elif status == "error":
                     rel = str(info)[:22]
                 vs_da = vs_naive = agree = ""
                 if name in REGISTRY and status == "ok":

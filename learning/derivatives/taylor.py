@@ -77,7 +77,7 @@ class TaylorEngine(DerivativeEngine):
             w, b = layers[li]
             # one batched matmul for all coefficients: (q+1, S, M, a) @ (S, a, b)
             h = torch.matmul(torch.stack(series), w)
-            h = torch.cat([h[:1] + b, h[1:]]) if order else h + b
+            h[0] += b          # bias on the value only (in place)
         if isinstance(h, list):                            # a network without hidden layers
             h = torch.stack([c if c is not None else torch.zeros_like(h[0]) for c in h])
         fact = torch.tensor([math.factorial(k) for k in range(order + 1)], dtype=x.dtype, device=x.device)
