@@ -22,13 +22,15 @@ class FitConfig:
     engine : ``"taylor"`` (default) or ``"autograd"``
     dtype : ``"float64"`` (default) or ``"float32"``
     warmup_epochs, warmup_lbfgs : data-only fit of the surrogate before the physics enters
-    epochs : Adam epochs with the full loss
+    epochs : Adam epochs with the full loss (default 0: the joint stage is L-BFGS only)
     batch_size, batches_per_epoch : mini-batches (None: one pass over the data per epoch)
     lr : Adam learning rate
     lbfgs_iters : full-batch L-BFGS iterations after Adam (0 = none)
     w_y, w_r : loss weights (eq. 13)
     residual : ``"sum_of_squares"`` (default) or ``"square_of_sum"`` (the paper's ``||ARR1 + ARR2||^2``)
-    arr_scale : ``"data"`` (each ARR divided by the RMS size of its terms on the warm-up fit) or ``"none"``
+    arr_scale : ``"balanced"`` (default: each ARR scaled so that all ARRs together start the joint
+        stage at the warm-up data loss, i.e. ``MSE_r = MSE_y``), ``"data"`` (each ARR divided by the
+        RMS size of its terms on the warm-up fit) or ``"none"`` (the paper's raw relations)
     varpro : solve the parameters by linear least squares for the current network (when every
         selected ARR is affine in them) instead of by gradient steps
     jump_margin : seconds after each input jump without residual collocation
@@ -65,7 +67,7 @@ class FitConfig:
     device: str = "cpu"
     threads: int | None = 1
     paper: bool = False
-    extra: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)   # experimental knobs, e.g. {"balance": 10.0}
 
     def validate(self) -> "FitConfig":
         def bad(opt, what, fix):
