@@ -67,7 +67,8 @@ def _config_file(path: str) -> dict:
 @click.argument("system")
 @click.option("--data", "data_path", type=click.Path(dir_okay=False), default=None,
               help="CSV/NPZ data set (default: simulate the model's default data set).")
-@click.option("--method", type=click.Choice(["rpinn", "state-pinn"]), default="rpinn", show_default=True)
+@click.option("--method", type=click.Choice(["rpinn", "state-pinn"]), default="rpinn", show_default=True,
+              help="rpinn: fit the ARRs (states eliminated); state-pinn: the classic PINN baseline with a network for every state.")
 @click.option("--arrs", default=None, help="Comma-separated ARR names (default: automatic selection).")
 @click.option("--epochs", type=int, default=None, help="Adam epochs of the joint stage.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the network and the simulation.")
@@ -76,7 +77,8 @@ def _config_file(path: str) -> dict:
 @click.option("--plots", type=click.Path(file_okay=False), default=None, help="Write PNG figures to this folder.")
 @click.option("--paper", is_flag=True, help="The seed paper's configuration as printed.")
 @click.option("--engine", type=click.Choice(["taylor", "autograd"]), default=None, help="Derivative engine.")
-@click.option("--dtype", type=click.Choice(["float32", "float64"]), default=None)
+@click.option("--dtype", type=click.Choice(["float32", "float64"]), default=None,
+              help="Floating-point precision of the networks and residuals (default from the configuration).")
 @click.option("--threads", type=int, default=None, help="torch intra-op threads (default 1).")
 @click.option("--max-seconds", type=float, default=None, help="Training time budget.")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
