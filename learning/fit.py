@@ -31,6 +31,7 @@ from .layout import Layout
 from .loss import ArrLoss
 from .network import SignalSurrogate
 from .optim import Trainer
+from .parameters import FittedParameters
 from .result import FitResult
 from .select import select_arrs
 from .series import from_data
@@ -101,30 +102,8 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
     K = loss_r.max_order
 
     names = [p["name"] for p in bundle.parameters]
-    gscale = {n: abs(loss_r.guess[n]) or 1.0 for n in names}
     use_varpro = config.varpro and loss_r.affine
-    # guess-scaled parameter variables p (value = p * |guess|), used when not projecting
-    pvars = torch.nn.Parameter(torch.tensor([loss_r.guess[n] / gscale[n] for n in names], dtype=dtype,
-                                            device=device), requires_grad=not use_varpro)
-    state = {"values": dict(loss_r.guess)}
-
-    def current_params():
-        if use_varpro:
-            return {n: torch.as_tensor(state["values"][n], dtype=dtype, device=device) for n in names}
-        return {n: pvars[i] * gscale[n] for i, n in enumerate(names)}
-
-    def report():
-        if use_varpro:
-            return {n: float(state["values"][n]) for n in names}
-        return {n: float(pvars[i].detach()) * gscale[n] for i, n in enumerate(names)}
-
-    def project():
-        if use_varpro:
-            return
-        with torch.no_grad():
-            for i, n in enumerate(names):
-                lo, hi = loss_r.bounds[n]
-                pvars[i].clamp_(lo / gscale[n], hi / gscale[n])
+    pars = FittedParameters(names, loss_r.guess, loss_r.bounds, projected=use_varpro, dtype=dtype, device=device)
 
     def jets_at(idx):
         t = lay.take(lay.t, idx)
@@ -159,15 +138,15 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
         jets, pred0 = jets_at(idx)
         ly = data_loss(pred0, idx, wd)
         if use_varpro:
-            state["values"] = loss_r.solve(jets, wc)
-        lr_ = loss_r.loss(jets, current_params(), wc)
+            pars.values = loss_r.solve(jets, wc)
+        lr_ = loss_r.loss(jets, pars.current(), wc)
         loss = config.w_y * ly + config.w_r * lr_
         return loss, {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
 
     history: dict = {}
     deadline = t_start + config.max_seconds
-    trainer = Trainer(list(net.parameters()) + [pvars], report, history, progress=progress, deadline=deadline,
-                      project=project)
+    trainer = Trainer(list(net.parameters()) + [pars.variable], pars.report, history, progress=progress, deadline=deadline,
+                      project=pars.project)
     batches = config.batches_per_epoch or max(1, math.ceil(series.n / config.batch_size))
     try:
         # 1. data-only warm-up
@@ -183,23 +162,23 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
                               {n: torch.as_tensor(loss_r.guess[n], dtype=dtype, device=device) for n in names})
         if use_varpro:
             jets, _ = jets_at(full[0])
-            state["values"] = loss_r.solve(jets, full[2])
+            pars.values = loss_r.solve(jets, full[2])
         if config.arr_scale == "balanced" and use_varpro:   # needs the least-squares parameters; else "data"
             jets, pred0 = jets_at(full[0])
             target = float(data_loss(pred0, full[0], full[1]).detach()) * config.extra.get("balance", 1.0)
-            loss_r.set_residual_scales({n: v[:, lay.colloc] for n, v in jets.items()}, current_params(), target)
+            loss_r.set_residual_scales({n: v[:, lay.colloc] for n, v in jets.items()}, pars.current(), target)
         # 3. joint training
         trainer.adam("joint", lambda g: joint(*lay.sample(config.batch_size, g)), config.epochs, batches,
                      config.lr, gen, config.tol, config.patience)
         trainer.lbfgs("joint L-BFGS", lambda: joint(*full), config.lbfgs_iters, config.tol, config.patience)
         if use_varpro:
             jets, _ = jets_at(full[0])
-            state["values"] = loss_r.solve(jets, full[2])
+            pars.values = loss_r.solve(jets, full[2])
     except TrainingError as exc:
-        exc.result = _result(bundle, config, report(), t_start, trainer, history, warnings, lay, net, fitted,
+        exc.result = _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted,
                              covs, cov_all, arrs, loss_r)
         raise
-    return _result(bundle, config, report(), t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
+    return _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
                    arrs, loss_r)
 
 

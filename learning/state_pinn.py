@@ -30,6 +30,7 @@ from .layout import Layout
 from .loss import ArrLoss
 from .network import SignalSurrogate
 from .optim import Trainer
+from .parameters import FittedParameters
 from .result import FitResult
 from .series import from_data
 
@@ -114,28 +115,9 @@ def _fit(bundle, data, config, device, dtype, progress):
                                            * lay.w_data).sum()).clamp_min(1e-12)) if s else 1.0)
 
     names = [p["name"] for p in bundle.parameters]
-    gscale = {n: abs(lphys.guess[n]) or 1.0 for n in names}
     use_varpro = config.varpro and lphys.affine
-    pvars = torch.nn.Parameter(torch.tensor([lphys.guess[n] / gscale[n] for n in names], dtype=dtype,
-                                            device=device), requires_grad=not use_varpro)
-    state = {"values": dict(lphys.guess), "data_boost": 1.0}
-
-    def params_now():
-        if use_varpro:
-            return {n: torch.as_tensor(state["values"][n], dtype=dtype, device=device) for n in names}
-        return {n: pvars[i] * gscale[n] for i, n in enumerate(names)}
-
-    def report():
-        if use_varpro:
-            return {n: float(state["values"][n]) for n in names}
-        return {n: float(pvars[i].detach()) * gscale[n] for i, n in enumerate(names)}
-
-    def project():
-        if not use_varpro:
-            with torch.no_grad():
-                for i, n in enumerate(names):
-                    lo, hi = lphys.bounds[n]
-                    pvars[i].clamp_(lo / gscale[n], hi / gscale[n])
+    pars = FittedParameters(names, lphys.guess, lphys.bounds, projected=use_varpro, dtype=dtype, device=device)
+    state = {"data_boost": 1.0}
 
     def jets_at(idx):
         t = lay.take(lay.t, idx)
@@ -157,7 +139,7 @@ def _fit(bundle, data, config, device, dtype, progress):
     def rescale():
         if config.arr_scale == "data":
             jets = jets_at(lay.full()[0])
-            lphys.set_scales({n: v[:, lay.colloc] for n, v in jets.items()}, params_now())
+            lphys.set_scales({n: v[:, lay.colloc] for n, v in jets.items()}, pars.current())
 
     def batch_data(g):
         idx, wd, _ = lay.sample(config.batch_size, g)
@@ -168,13 +150,13 @@ def _fit(bundle, data, config, device, dtype, progress):
         jets = jets_at(idx)
         ly = data_loss(jets, wd)
         if use_varpro:
-            state["values"] = lphys.solve(jets, wc)
-        lr_ = lphys.loss(jets, params_now(), wc)
+            pars.values = lphys.solve(jets, wc)
+        lr_ = lphys.loss(jets, pars.current(), wc)
         return config.w_y * state["data_boost"] * ly + config.w_r * lr_, {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
 
     history: dict = {}
-    trainer = Trainer(list(net.parameters()) + [log_scale, pvars], report, history, progress=progress,
-                      deadline=t_start + config.max_seconds, project=project)
+    trainer = Trainer(list(net.parameters()) + [log_scale, pars.variable], pars.report, history, progress=progress,
+                      deadline=t_start + config.max_seconds, project=pars.project)
     batches = config.batches_per_epoch or max(1, math.ceil(series.n / config.batch_size))
     full = lay.full()
     epoch_hook = {"n": 0}
@@ -202,12 +184,12 @@ def _fit(bundle, data, config, device, dtype, progress):
         rescale()
         trainer.lbfgs("joint L-BFGS", lambda: joint(*full), config.lbfgs_iters, config.tol, config.patience)
         if use_varpro:
-            state["values"] = lphys.solve(jets_at(full[0]), full[2])
+            pars.values = lphys.solve(jets_at(full[0]), full[2])
     except TrainingError as exc:
-        exc.result = _result(bundle, config, report(), t_start, trainer, history, lay, jets_at, outs, out_fns,
+        exc.result = _result(bundle, config, pars.report(), t_start, trainer, history, lay, jets_at, outs, out_fns,
                              {"variable_projection": use_varpro})
         raise
-    return _result(bundle, config, report(), t_start, trainer, history, lay, jets_at, outs, out_fns,
+    return _result(bundle, config, pars.report(), t_start, trainer, history, lay, jets_at, outs, out_fns,
                    {"variable_projection": use_varpro,
                     "equation_scales": dict(zip([e.name for e in phys], lphys.scales))})
 
