@@ -1,4 +1,4 @@
-"""Taylor-mode (jet) forward propagation through Linear + tanh layers.
+"""Taylor-mode (jet) forward propagation through Linear + tanh layers, with a hand-written backward.
 
 A truncated Taylor series ``x(tau0 + h) = sum_k x_k h^k`` (normalised
 coefficients ``x_k = x^(k)/k!``) is pushed through the network layer by layer:
@@ -15,44 +15,231 @@ coefficients ``x_k = x^(k)/k!``) is pushed through the network layer by layer:
 All orders ``0..q`` come out of one forward pass at a cost of ``O(q^2)``
 element-wise products per tanh layer plus ``q+1`` matrix products per linear
 layer, instead of the ``q`` nested backward passes per output of autograd.
-Derivatives of order ``k`` are ``k! * y_k``. The result is differentiable
-with respect to the network weights by ordinary (reverse-mode) autograd.
+Derivatives of order ``k`` are ``k! * y_k``.
+
+The pass is one :class:`torch.autograd.Function` (:class:`_TaylorMLP`): the
+forward writes every series into preallocated buffers, and the backward is the
+adjoint of the recurrences written out by hand (reverse sweep over ``k``,
+fused in-place multiply-adds), with one matrix product per linear layer for
+the weight gradient and one for the input gradient over all coefficients at
+once. Left to autograd, the same recurrence records a node per product and
+accumulates its gradients by separate additions and copies — that overhead,
+not the arithmetic, was most of the element-wise time. The result is
+differentiable once with respect to the network weights (what training
+needs); a second derivative through it raises torch's error for
+``once_differentiable`` functions.
+
+The first layer is special: its input series is ``x + h e_time``, so the
+pre-activation has ``x_1 = W[time_col]`` (the same for every point) and
+``x_k = 0`` for ``k >= 2``; the first tanh layer skips those zeros.
 """
 from __future__ import annotations
 
 import math
 
 import torch
+from torch.autograd.function import once_differentiable
 
 from .base import DerivativeEngine, register
+
+
+def _fma(dst, a, b, value, first):
+    """``dst = value*a*b`` when ``first`` else ``dst += value*a*b`` (one fused pass either way)."""
+    if first:
+        torch.addcmul(torch.zeros((), dtype=dst.dtype, device=dst.device), a, b, value=value, out=dst)
+    else:
+        dst.addcmul_(a, b, value=value)
+
+
+def _tanh_forward(X, Y, Z, x1=None):
+    """Fill ``Y[k]`` (tanh series) and ``Z[k]`` (``1 - y^2`` series, ``k < q``) from ``X``.
+
+    ``X, Y`` have shape ``(q+1, ...)``, ``Z`` ``(q, ...)``. If ``x1`` is given
+    the input series is sparse: ``x_0 = X[0]``, ``x_1 = x1`` (broadcast),
+    ``x_k = 0`` for ``k >= 2`` (``X[1:]`` is then not read).
+    """
+    q = Y.shape[0] - 1
+    torch.tanh(X[0], out=Y[0])
+    if q == 0:
+        return
+    torch.addcmul(torch.ones((), dtype=Y.dtype, device=Y.device), Y[0], Y[0], value=-1.0, out=Z[0])
+    for k in range(1, q + 1):
+        yk = Y[k]
+        if x1 is not None:
+            torch.mul(Z[k - 1], x1 * (1.0 / k), out=yk)          # y_k = x_1 z_{k-1} / k
+        else:
+            for j in range(1, k + 1):
+                _fma(yk, X[j], Z[k - j], j / k, j == 1)
+        if k < q:
+            zk = Z[k]
+            for i in range((k + 1) // 2):                       # the symmetric pairs twice ...
+                _fma(zk, Y[i], Y[k - i], -2.0, i == 0)
+            if k % 2 == 0:                                      # ... and the middle square once
+                zk.addcmul_(Y[k // 2], Y[k // 2], value=-1.0)
+
+
+def _tanh_backward(GY, X, Y, Z, x1=None):
+    """Adjoint of :func:`_tanh_forward`: overwrite ``GY`` (grad of ``Y``) and return the grad of ``X``.
+
+    With a sparse input (``x1`` given) only the grads of ``x_0`` and ``x_1``
+    are returned (shape ``(2, ...)``; the grad of ``x_1`` is not reduced over
+    its broadcast dimensions).
+    """
+    q = Y.shape[0] - 1
+    GX = torch.empty((2 if x1 is not None else q + 1, *Y.shape[1:]), dtype=Y.dtype, device=Y.device)
+    if q == 0:
+        torch.mul(GY[0], 1.0 - Y[0] * Y[0], out=GX[0])
+        return GX
+    GZ = torch.empty_like(Z)
+    # GX[j] (j >= 1) and GZ[m] are first written at k = q (y_q's terms touch them all; with a sparse input
+    # GZ[k-1] has the single contribution of y_k), then accumulated
+    for k in range(q, 0, -1):
+        first = k == q
+        if k < q:
+            # z_k = -sum_{m=0}^{k} y_m y_{k-m}: d z_k / d y_m = -2 y_{k-m}
+            gz = GZ[k]
+            for m in range(k + 1):
+                GY[m].addcmul_(gz, Y[k - m], value=-2.0)
+        # y_k = sum_{j=1}^{k} (j/k) x_j z_{k-j}
+        gy = GY[k]
+        if x1 is not None:
+            _fma(GX[1], gy, Z[k - 1], 1.0 / k, first)
+            _fma(GZ[k - 1], gy, x1, 1.0 / k, True)        # the only contribution to z_{k-1}
+        else:
+            for j in range(1, k + 1):
+                _fma(GX[j], gy, Z[k - j], j / k, first)
+                _fma(GZ[k - j], gy, X[j], j / k, first)
+    GY[0].addcmul_(GZ[0], Y[0], value=-2.0)                # z_0 = 1 - y_0^2
+    torch.mul(GY[0], Z[0], out=GX[0])                      # x_0: tanh' = z_0
+    return GX
 
 
 def tanh_series(x: list) -> list[torch.Tensor]:
     """Normalised Taylor coefficients of ``tanh`` of a series ``x[0..q]``.
 
-    ``x[k]`` may be ``None`` for a coefficient known to be zero (skipped). Products are fused
-    (``torch.addcmul``) to keep the number of temporaries low.
+    ``x[k]`` may be ``None`` for a coefficient known to be zero. (A list front
+    end to the buffer kernel the engine uses.)
     """
-    q = len(x) - 1
-    y0 = torch.tanh(x[0])
-    y = [y0]
-    z = [1.0 - y0 * y0]
-    for k in range(1, q + 1):
-        acc = None
-        for j in range(1, k + 1):
-            if x[j] is None:
-                continue
-            acc = x[j] * z[k - j] * (j / k) if acc is None else torch.addcmul(acc, x[j], z[k - j], value=j / k)
-        y.append(acc if acc is not None else torch.zeros_like(y0))
-        if k < q:
-            # z_k = -sum_{i=0}^{k} y_i y_{k-i}, using the symmetry of the sum
-            s = y[0] * y[k] * -2.0
-            for i in range(1, (k + 1) // 2):
-                s = torch.addcmul(s, y[i], y[k - i], value=-2.0)
-            if k % 2 == 0:
-                s = torch.addcmul(s, y[k // 2], y[k // 2], value=-1.0)
-            z.append(s)
-    return y
+    x0 = x[0]
+    X = torch.stack([c if c is not None else torch.zeros_like(x0) for c in x])
+    Y = torch.empty_like(X)
+    Z = torch.empty_like(X[:-1])
+    _tanh_forward(X, Y, Z)
+    return list(Y.unbind(0))
+
+
+def _linear(Y, w, b=None):
+    """``Y (K, S, M, a) @ w (S, a, n)`` for every coefficient; ``b`` added to coefficient 0."""
+    K, S, M, a = Y.shape
+    if S == 1:
+        H = (Y.reshape(K * M, a) @ w[0]).view(K, 1, M, -1)
+    else:
+        H = torch.matmul(Y, w)
+    if b is not None:
+        H[0] += b
+    return H
+
+
+def _linear_backward(G, Y, w, gw, gb):
+    """Grad of :func:`_linear` w.r.t. ``Y`` (returned); those of ``w`` and ``b`` are added to ``gw``, ``gb``."""
+    K, S, M, n = G.shape
+    a = Y.shape[-1]
+    if S == 1:
+        Gf = G.reshape(K * M, n)
+        gw[0].addmm_(Y.reshape(K * M, a).t(), Gf)
+        gY = (Gf @ w[0].t()).view(K, 1, M, a)
+    else:
+        gw += torch.matmul(Y.transpose(-1, -2), G).sum(0)
+        gY = torch.matmul(G, w.transpose(-1, -2))
+    gb += G[0].sum(1, keepdim=True)
+    return gY
+
+
+CHUNK_BYTES = 4 << 20
+"""Working-set target of one chunk of points: a series buffer of the widest layer (about the L2/L3 cache)."""
+
+MIN_CHUNK = 512
+"""Fewest points per chunk (the Python overhead per chunk is fixed)."""
+
+
+def chunk_points(order: int, n_nets: int, width: int, itemsize: int, n_points: int) -> int:
+    """Points per chunk: the network is run on blocks of points whose series fit :data:`CHUNK_BYTES`.
+
+    Points are independent, so the forward and the backward can each sweep
+    block by block; every element-wise pass and matrix product then works on
+    data that is still in cache (on the paper's network with 10000 points this
+    cuts the element-wise time and speeds the matrix products). Never fewer
+    than :data:`MIN_CHUNK` points per chunk.
+    """
+    per_point = (order + 1) * n_nets * width * itemsize
+    c = max(MIN_CHUNK, CHUNK_BYTES // max(per_point, 1))
+    return n_points if c >= n_points else int(c)
+
+
+def _forward_chunk(x, ws, bs, time_col, K, saved):
+    """Series of the network outputs ``(K, S, c, n_out)`` for the points ``x (S, c, n_in)``."""
+    X = torch.baddbmm(bs[0], x, ws[0]).unsqueeze(0)          # only x_0 is stored for the first layer
+    x1 = ws[0][:, time_col:time_col + 1, :]                   # (S, 1, a): the same for every point
+    for li in range(1, len(ws)):
+        Y = torch.empty((K, *X.shape[1:]), dtype=X.dtype, device=X.device)
+        Z = torch.empty_like(Y[:-1])
+        _tanh_forward(X, Y, Z, x1 if li == 1 else None)
+        saved += [X, Y, Z]
+        X = _linear(Y, ws[li], bs[li])
+    return X
+
+
+def _backward_chunk(G, x, ws, series, time_col, gws, gbs):
+    """Adjoint of :func:`_forward_chunk`: accumulate the weight grads, return the grad of ``x``'s pre-activation."""
+    for li in range(len(ws) - 1, 0, -1):
+        X, Y, Z = series[3 * (li - 1):3 * li]
+        GY = _linear_backward(G, Y, ws[li], gws[li], gbs[li])
+        G = _tanh_backward(GY, X, Y, Z, ws[0][:, time_col:time_col + 1, :] if li == 1 else None)
+    g0 = G[0]                                                   # (S, c, a): grad of the first pre-activation
+    gws[0].baddbmm_(x.transpose(1, 2), g0)
+    gws[0][:, time_col, :] += G[1].sum(1)                       # x_1 = W[time_col] at every point
+    gbs[0] += g0.sum(1, keepdim=True)
+    return g0
+
+
+class _TaylorMLP(torch.autograd.Function):
+    """Taylor coefficients ``(q+1, S, M, n_out)`` of a tanh :class:`BatchedMLP` along one input column."""
+
+    @staticmethod
+    def forward(ctx, x, time_col, order, *params):
+        ws, bs = params[0::2], params[1::2]
+        K = order + 1
+        S, M, _ = x.shape
+        c = chunk_points(order, S, max(w.shape[-1] for w in ws), x.element_size(), M)
+        bounds = [(i, min(i + c, M)) for i in range(0, M, c)]
+        saved = []
+        if len(bounds) == 1:
+            out = _forward_chunk(x, ws, bs, time_col, K, saved)
+        else:
+            out = torch.empty((K, S, M, ws[-1].shape[-1]), dtype=x.dtype, device=x.device)
+            for i, j in bounds:
+                out[:, :, i:j] = _forward_chunk(x[:, i:j], ws, bs, time_col, K, saved)
+        ctx.time_col, ctx.n_params, ctx.bounds = time_col, len(params), bounds
+        ctx.save_for_backward(x, *params, *saved)
+        return out
+
+    @staticmethod
+    @once_differentiable
+    def backward(ctx, G):
+        x, *rest = ctx.saved_tensors
+        params, series = rest[:ctx.n_params], rest[ctx.n_params:]
+        ws = params[0::2]
+        gws = [torch.zeros_like(w) for w in ws]
+        gbs = [torch.zeros_like(b) for b in params[1::2]]
+        gx = torch.empty_like(x) if ctx.needs_input_grad[0] else None
+        per = 3 * (len(ws) - 1)
+        for n, (i, j) in enumerate(ctx.bounds):
+            g0 = _backward_chunk(G[:, :, i:j].contiguous(), x[:, i:j], ws, series[n * per:(n + 1) * per],
+                                 ctx.time_col, gws, gbs)
+            if gx is not None:
+                torch.bmm(g0, ws[0].transpose(1, 2), out=gx[:, i:j])
+        grads = [g for wb in zip(gws, gbs) for g in wb]
+        return (gx, None, None, *grads)
 
 
 @register
@@ -62,23 +249,14 @@ class TaylorEngine(DerivativeEngine):
     name = "taylor"
 
     def derivatives(self, net, x, time_col, order):
-        layers = net.layers()
-        S, M, _ = x.shape
-        w0, b0 = layers[0]
-        h0 = torch.baddbmm(b0, x, w0)
-        if order == 0:
-            h = h0.unsqueeze(0)
-        else:
-            # the input series is x + h*e_time: coefficient 1 is one row of W, the same for every point
-            h1 = w0[:, time_col:time_col + 1, :].expand(S, M, -1)
-            h = [h0, h1] + [None] * (order - 1)          # higher input coefficients are exactly zero
-        for li in range(1, len(layers)):
-            series = tanh_series(h if isinstance(h, list) else list(h.unbind(0)))
-            w, b = layers[li]
-            # one batched matmul for all coefficients: (q+1, S, M, a) @ (S, a, b)
-            h = torch.matmul(torch.stack(series), w)
-            h[0] += b          # bias on the value only (in place)
-        if isinstance(h, list):                            # a network without hidden layers
-            h = torch.stack([c if c is not None else torch.zeros_like(h[0]) for c in h])
+        if order == 0 or len(net.weights) == 1:
+            if order == 0:
+                return net(x).unsqueeze(0)
+            w0, b0 = net.weights[0], net.biases[0]             # an affine map: x_1 = W[time_col], no more
+            h = [torch.baddbmm(b0, x, w0), w0[:, time_col:time_col + 1, :].expand(x.shape[0], x.shape[1], -1)]
+            h += [torch.zeros_like(h[0])] * (order - 1)
+            return torch.stack(h)
+        params = [p for wb in net.layers() for p in wb]
+        h = _TaylorMLP.apply(x, time_col, order, *params)
         fact = torch.tensor([math.factorial(k) for k in range(order + 1)], dtype=x.dtype, device=x.device)
         return h * fact.view(-1, 1, 1, 1)

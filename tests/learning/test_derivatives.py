@@ -68,3 +68,64 @@ def test_surrogate_converts_to_physical_time():
 def test_unknown_engine():
     with pytest.raises(TrainingError, match="unknown derivative engine 'magic'"):
         get_engine("magic")
+
+
+@pytest.mark.parametrize("order,n_nets,time_col", [(1, 1, 0), (3, 1, 1), (4, 2, 0), (2, 3, 1)])
+def test_taylor_hand_written_backward_passes_gradcheck(order, n_nets, time_col):
+    # finite differences against the hand-written adjoint, for the weights, the biases and the input
+    g = torch.Generator().manual_seed(order + 7 * n_nets)
+    net = BatchedMLP(2, (5, 4), 2, n_nets, generator=g)
+    with torch.no_grad():
+        for b in net.biases:
+            b.uniform_(-0.5, 0.5, generator=g)
+    x = (torch.rand(n_nets, 6, 2, dtype=torch.float64, generator=g) * 2 - 1).requires_grad_(True)
+    from rpinn.learning.derivatives.taylor import _TaylorMLP
+    inputs = [x] + [p.detach().clone().requires_grad_(True) for wb in net.layers() for p in wb]
+    assert torch.autograd.gradcheck(lambda x, *ps: _TaylorMLP.apply(x, time_col, order, *ps), inputs,
+                                    eps=1e-6, atol=1e-8)
+
+
+def test_taylor_gradients_match_autograd_on_several_segments_and_all_orders():
+    g = torch.Generator().manual_seed(11)
+    net = BatchedMLP(2, (7, 6, 5), 2, 3, generator=g)
+    x = torch.rand(3, 20, 2, dtype=torch.float64, generator=g)
+    w = torch.rand(5, 3, 20, 2, dtype=torch.float64, generator=g)
+    grads = []
+    for eng in (TaylorEngine(), AutogradEngine()):
+        net.zero_grad()
+        (eng.derivatives(net, x, 1, 4) * w).pow(2).sum().backward()
+        grads.append(torch.cat([p.grad.reshape(-1) for p in net.parameters()]))
+    assert torch.allclose(grads[0], grads[1], rtol=0, atol=1e-10 * float(grads[1].abs().max()))
+
+
+def test_taylor_engine_is_once_differentiable():
+    g = torch.Generator().manual_seed(1)
+    net = BatchedMLP(1, (4,), 1, 1, generator=g)
+    x = torch.rand(1, 5, 1, dtype=torch.float64, generator=g)
+    loss = TaylorEngine().derivatives(net, x, 0, 2).pow(2).sum()
+    (gw,) = torch.autograd.grad(loss, [net.weights[0]], create_graph=True)
+    with pytest.raises(RuntimeError):
+        torch.autograd.grad(gw.sum(), [net.weights[0]])
+
+
+@pytest.mark.parametrize("n_nets", [1, 2])
+def test_chunked_taylor_pass_equals_one_block(monkeypatch, n_nets):
+    # the forward and the backward sweep blocks of points; the block boundaries must not change anything
+    import rpinn.learning.derivatives.taylor as taylor
+    g = torch.Generator().manual_seed(5)
+    net = BatchedMLP(2, (6, 5), 2, n_nets, generator=g)
+    x0 = torch.rand(n_nets, 23, 2, dtype=torch.float64, generator=g)
+    w = torch.rand(4, n_nets, 23, 2, dtype=torch.float64, generator=g)
+    out = []
+    for chunk in (False, True):
+        if chunk:
+            monkeypatch.setattr(taylor, "CHUNK_BYTES", 1)
+            monkeypatch.setattr(taylor, "MIN_CHUNK", 5)            # 23 points -> 5 blocks, the last short
+            assert taylor.chunk_points(3, n_nets, 6, 8, 23) == 5
+        net.zero_grad()
+        x = x0.clone().requires_grad_(True)
+        d = TaylorEngine().derivatives(net, x, 1, 3)
+        (d * w).pow(2).sum().backward()
+        out.append((d.detach(), torch.cat([p.grad.reshape(-1) for p in net.parameters()]), x.grad))
+    for a, b in zip(*out):
+        assert torch.allclose(a, b, rtol=1e-12, atol=1e-13)
