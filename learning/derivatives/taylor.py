@@ -51,6 +51,14 @@ def _fma(dst, a, b, value, first):
         dst.addcmul_(a, b, value=value)
 
 
+def _tanh(x, out):
+    """``out = tanh(x)`` as ``2 sigmoid(2x) - 1``: four cheap passes, about 2-4x faster than ``torch.tanh`` on
+    CPU (the absolute difference is a few units of the last place, far below the 1e-10 the engines agree to)."""
+    torch.mul(x, 2.0, out=out)
+    torch.sigmoid(out, out=out)
+    out.mul_(2.0).sub_(1.0)
+
+
 def _tanh_forward(X, Y, Z, x1=None):
     """Fill ``Y[k]`` (tanh series) and ``Z[k]`` (``1 - y^2`` series, ``k < q``) from ``X``.
 
@@ -59,7 +67,7 @@ def _tanh_forward(X, Y, Z, x1=None):
     ``x_k = 0`` for ``k >= 2`` (``X[1:]`` is then not read).
     """
     q = Y.shape[0] - 1
-    torch.tanh(X[0], out=Y[0])
+    _tanh(X[0], Y[0])
     if q == 0:
         return
     torch.addcmul(torch.ones((), dtype=Y.dtype, device=Y.device), Y[0], Y[0], value=-1.0, out=Z[0])
