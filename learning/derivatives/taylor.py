@@ -60,17 +60,19 @@ def _tanh(x, out):
 
 
 def _tanh_forward(X, Y, Z, x1=None):
-    """Fill ``Y[k]`` (tanh series) and ``Z[k]`` (``1 - y^2`` series, ``k < q``) from ``X``.
+    """Fill ``Y[:, k]`` (tanh series) and ``Z[:, k]`` (``1 - y^2`` series, ``k < q``) from ``X``.
 
-    ``X, Y`` have shape ``(q+1, ...)``, ``Z`` ``(q, ...)``. If ``x1`` is given
-    the input series is sparse: ``x_0 = X[0]``, ``x_1 = x1`` (broadcast),
-    ``x_k = 0`` for ``k >= 2`` (``X[1:]`` is then not read).
+    Series are stored coefficient-second: ``X, Y`` have shape ``(S, q+1, ...)``,
+    ``Z`` ``(S, q, ...)``. If ``x1`` is given the input series is sparse:
+    ``x_0 = X[:, 0]``, ``x_1 = x1`` (broadcast), ``x_k = 0`` for ``k >= 2``
+    (only ``X[:, 0]`` is read).
     """
-    q = Y.shape[0] - 1
+    X, Y, Z = X.unbind(1), Y.unbind(1), Z.unbind(1)
+    q = len(Y) - 1
     _tanh(X[0], Y[0])
     if q == 0:
         return
-    torch.addcmul(torch.ones((), dtype=Y.dtype, device=Y.device), Y[0], Y[0], value=-1.0, out=Z[0])
+    torch.addcmul(torch.ones((), dtype=Y[0].dtype, device=Y[0].device), Y[0], Y[0], value=-1.0, out=Z[0])
     for k in range(1, q + 1):
         yk = Y[k]
         if x1 is not None:
@@ -90,15 +92,17 @@ def _tanh_backward(GY, X, Y, Z, x1=None):
     """Adjoint of :func:`_tanh_forward`: overwrite ``GY`` (grad of ``Y``) and return the grad of ``X``.
 
     With a sparse input (``x1`` given) only the grads of ``x_0`` and ``x_1``
-    are returned (shape ``(2, ...)``; the grad of ``x_1`` is not reduced over
+    are returned (shape ``(S, 2, ...)``; the grad of ``x_1`` is not reduced over
     its broadcast dimensions).
     """
-    q = Y.shape[0] - 1
-    GX = torch.empty((2 if x1 is not None else q + 1, *Y.shape[1:]), dtype=Y.dtype, device=Y.device)
+    S, K = Y.shape[:2]
+    q = K - 1
+    GXt = torch.empty((S, 2 if x1 is not None else K, *Y.shape[2:]), dtype=Y.dtype, device=Y.device)
+    GX, GY, X, Y, Z = GXt.unbind(1), GY.unbind(1), X.unbind(1), Y.unbind(1), Z.unbind(1)
     if q == 0:
         torch.mul(GY[0], 1.0 - Y[0] * Y[0], out=GX[0])
-        return GX
-    GZ = torch.empty_like(Z)
+        return GXt
+    GZ = torch.empty((q, *Z[0].shape), dtype=Z[0].dtype, device=Z[0].device).unbind(0)
     # GX[j] (j >= 1) and GZ[m] are first written at k = q (y_q's terms touch them all; with a sparse input
     # GZ[k-1] has the single contribution of y_k), then accumulated
     for k in range(q, 0, -1):
@@ -119,7 +123,7 @@ def _tanh_backward(GY, X, Y, Z, x1=None):
                 _fma(GZ[k - j], gy, X[j], j / k, first)
     GY[0].addcmul_(GZ[0], Y[0], value=-2.0)                # z_0 = 1 - y_0^2
     torch.mul(GY[0], Z[0], out=GX[0])                      # x_0: tanh' = z_0
-    return GX
+    return GXt
 
 
 def tanh_series(x: list) -> list[torch.Tensor]:
@@ -129,38 +133,29 @@ def tanh_series(x: list) -> list[torch.Tensor]:
     end to the buffer kernel the engine uses.)
     """
     x0 = x[0]
-    X = torch.stack([c if c is not None else torch.zeros_like(x0) for c in x])
+    X = torch.stack([c if c is not None else torch.zeros_like(x0) for c in x]).unsqueeze(0)
     Y = torch.empty_like(X)
-    Z = torch.empty_like(X[:-1])
+    Z = torch.empty_like(X[:, :-1])
     _tanh_forward(X, Y, Z)
-    return list(Y.unbind(0))
+    return list(Y[0].unbind(0))
 
 
 def _linear(Y, w, b=None):
-    """``Y (K, S, M, a) @ w (S, a, n)`` for every coefficient; ``b`` added to coefficient 0."""
-    K, S, M, a = Y.shape
-    if S == 1:
-        H = (Y.reshape(K * M, a) @ w[0]).view(K, 1, M, -1)
-    else:
-        H = torch.matmul(Y, w)
+    """``Y (S, K, M, a) @ w (S, a, n)`` for every coefficient (one batched product); ``b`` added to coefficient 0."""
+    S, K, M, a = Y.shape
+    H = torch.bmm(Y.view(S, K * M, a), w).view(S, K, M, -1)
     if b is not None:
-        H[0] += b
+        H[:, 0] += b
     return H
 
 
 def _linear_backward(G, Y, w, gw, gb):
     """Grad of :func:`_linear` w.r.t. ``Y`` (returned); those of ``w`` and ``b`` are added to ``gw``, ``gb``."""
-    K, S, M, n = G.shape
-    a = Y.shape[-1]
-    if S == 1:
-        Gf = G.reshape(K * M, n)
-        gw[0].addmm_(Y.reshape(K * M, a).t(), Gf)
-        gY = (Gf @ w[0].t()).view(K, 1, M, a)
-    else:
-        gw += torch.matmul(Y.transpose(-1, -2), G).sum(0)
-        gY = torch.matmul(G, w.transpose(-1, -2))
-    gb += G[0].sum(1, keepdim=True)
-    return gY
+    S, K, M, n = G.shape
+    Gf = G.reshape(S, K * M, n)
+    gw.baddbmm_(Y.view(S, K * M, -1).transpose(1, 2), Gf)
+    gb += G[:, 0].sum(1, keepdim=True)
+    return torch.bmm(Gf, w.transpose(1, 2)).view(S, K, M, -1)
 
 
 CHUNK_BYTES = 4 << 20
@@ -185,12 +180,13 @@ def chunk_points(order: int, n_nets: int, width: int, itemsize: int, n_points: i
 
 
 def _forward_chunk(x, ws, bs, time_col, K, saved):
-    """Series of the network outputs ``(K, S, c, n_out)`` for the points ``x (S, c, n_in)``."""
-    X = torch.baddbmm(bs[0], x, ws[0]).unsqueeze(0)          # only x_0 is stored for the first layer
+    """Series of the network outputs ``(S, K, c, n_out)`` for the points ``x (S, c, n_in)``."""
+    X = torch.baddbmm(bs[0], x, ws[0]).unsqueeze(1)          # only x_0 is stored for the first layer
     x1 = ws[0][:, time_col:time_col + 1, :]                   # (S, 1, a): the same for every point
+    S, _, c, _ = X.shape
     for li in range(1, len(ws)):
-        Y = torch.empty((K, *X.shape[1:]), dtype=X.dtype, device=X.device)
-        Z = torch.empty_like(Y[:-1])
+        Y = torch.empty((S, K, c, X.shape[-1]), dtype=X.dtype, device=X.device)
+        Z = torch.empty_like(Y[:, :-1])
         _tanh_forward(X, Y, Z, x1 if li == 1 else None)
         saved += [X, Y, Z]
         X = _linear(Y, ws[li], bs[li])
@@ -203,15 +199,15 @@ def _backward_chunk(G, x, ws, series, time_col, gws, gbs):
         X, Y, Z = series[3 * (li - 1):3 * li]
         GY = _linear_backward(G, Y, ws[li], gws[li], gbs[li])
         G = _tanh_backward(GY, X, Y, Z, ws[0][:, time_col:time_col + 1, :] if li == 1 else None)
-    g0 = G[0]                                                   # (S, c, a): grad of the first pre-activation
+    g0 = G[:, 0]                                                # (S, c, a): grad of the first pre-activation
     gws[0].baddbmm_(x.transpose(1, 2), g0)
-    gws[0][:, time_col, :] += G[1].sum(1)                       # x_1 = W[time_col] at every point
+    gws[0][:, time_col, :] += G[:, 1].sum(1)                    # x_1 = W[time_col] at every point
     gbs[0] += g0.sum(1, keepdim=True)
     return g0
 
 
 class _TaylorMLP(torch.autograd.Function):
-    """Taylor coefficients ``(q+1, S, M, n_out)`` of a tanh :class:`BatchedMLP` along one input column."""
+    """Taylor coefficients ``(S, q+1, M, n_out)`` of a tanh :class:`BatchedMLP` along one input column."""
 
     @staticmethod
     def forward(ctx, x, time_col, order, *params):
@@ -224,7 +220,7 @@ class _TaylorMLP(torch.autograd.Function):
         if len(bounds) == 1:
             out = _forward_chunk(x, ws, bs, time_col, K, saved)
         else:
-            out = torch.empty((K, S, M, ws[-1].shape[-1]), dtype=x.dtype, device=x.device)
+            out = torch.empty((S, K, M, ws[-1].shape[-1]), dtype=x.dtype, device=x.device)
             for i, j in bounds:
                 out[:, :, i:j] = _forward_chunk(x[:, i:j], ws, bs, time_col, K, saved)
         ctx.time_col, ctx.n_params, ctx.bounds = time_col, len(params), bounds
@@ -265,6 +261,6 @@ class TaylorEngine(DerivativeEngine):
             h += [torch.zeros_like(h[0])] * (order - 1)
             return torch.stack(h)
         params = [p for wb in net.layers() for p in wb]
-        h = _TaylorMLP.apply(x, time_col, order, *params)
+        h = _TaylorMLP.apply(x, time_col, order, *params).transpose(0, 1)
         fact = torch.tensor([math.factorial(k) for k in range(order + 1)], dtype=x.dtype, device=x.device)
         return h * fact.view(-1, 1, 1, 1)
