@@ -106,6 +106,37 @@ def output_error(model, data, seed):
     return dict(zip(names, guess * np.exp(sol.x))), time.perf_counter() - t0
 
 
+def cramer_rao(model, seed):
+    """Cramer-Rao lower bound (relative std, %) of the parameters for the model's default data set.
+
+    The yardstick of any unbiased estimator: Fisher information ``J^T J`` of the outputs w.r.t. the
+    parameters at their true values, with the initial state and the clean input known (what output-error
+    least squares assumes) and each output's noise level taken from the simulation's own noise.
+    """
+    from rpinn.elimination.simulation import simulate
+    names = list(model.parameters)
+    outs = list(model.outputs)
+    clean = {s: None for s in list(model.inputs) + outs}
+    noisy, exact = simulate(model, seed=seed), simulate(model, seed=seed, snr_db=clean)
+    sigma = {o: np.std(noisy.outputs[o] - exact.outputs[o]) for o in outs}
+    p0 = np.array([model.parameters[n].true for n in names], dtype=float)
+
+    def sim(p):
+        s = simulate(model, seed=seed, snr_db=clean, parameters=dict(zip(names, p)))
+        return np.concatenate([s.outputs[o] / sigma[o] for o in outs])
+
+    cols = []
+    for i in range(len(p0)):
+        h = 1e-6 * abs(p0[i])
+        up, dn = p0.copy(), p0.copy()
+        up[i] += h
+        dn[i] -= h
+        cols.append((sim(up) - sim(dn)) / (2 * h))
+    J = np.array(cols).T
+    cov = np.linalg.inv(J.T @ J)
+    return {n: 100 * float(np.sqrt(cov[i, i])) / abs(p0[i]) for i, n in enumerate(names)}
+
+
 def bench_friction(model, bundle, seeds, quick, budget, methods):
     from rpinn.elimination.simulation import simulate
     from rpinn.learning import FitConfig, fit, paper
@@ -127,6 +158,9 @@ def bench_friction(model, bundle, seeds, quick, budget, methods):
     r = fit(bundle, data, paper(epochs=1, batches_per_epoch=nb))
     per_epoch = r.history["seconds"][-1] * 500 / nb
     print("\n## Friction drive, 50 dB SNR, default data set (errors in %)")
+    crb = cramer_rao(model, seeds[0])
+    print("Cramer-Rao bound (std of an unbiased estimator, seed %d noise level): " % seeds[0]
+          + ", ".join(f"{n} {v:.3f} %" for n, v in crb.items()))
     names = list(true)
     print(f"{'method':18s} {'seed':>4s} " + " ".join(f"{n + ' %':>10s}" for n in names) + f" {'seconds':>8s}")
     for m, s, est, sec in rows:
