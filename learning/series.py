@@ -7,11 +7,12 @@ array) and optionally ``jump_times`` (mapping input -> list of times) and
 Segments: the seed paper's input is a step signal. Its derivative does not
 exist at a jump and the outputs' higher derivatives jump there too, so no
 smooth function of time fits them across a jump. We cut time at every input
-jump and fit one network per segment (:mod:`rpinn.learning.network`); ARR
-residuals are then collocated only where every derivative exists. Jump times
-come from the data set; if it has none they are detected with
-:func:`rpinn.elimination.data.detect_jumps` (a change larger than 8 robust
-standard deviations of the sample-to-sample changes).
+jump — and at every jump of a measured output, such as a sensor on an unknown
+piecewise-constant inflow — and fit one network per segment
+(:mod:`rpinn.learning.network`); ARR residuals are then collocated only where
+every derivative exists. Jump times come from the data set; if it has none
+they are detected with :func:`rpinn.elimination.data.detect_jumps` (a change
+larger than 8 robust standard deviations of the sample-to-sample changes).
 """
 from __future__ import annotations
 
@@ -65,6 +66,37 @@ def _column(arr: Any, name: str, n: int, path: str | None) -> np.ndarray:
     return a
 
 
+def _segment_jumps(t, signals, roles, given) -> list[float]:
+    """Segment boundaries: every jump of an input, and every jump of a measured output.
+
+    Input jumps come from the data set's ``jump_times`` when it has them, else from
+    :func:`~rpinn.elimination.data.detect_jumps`. A measured output can jump too (a sensor on an
+    unknown piecewise-constant signal, e.g. an unmeasured inflow with a flow meter): its jumps are
+    detected the same way (or taken from ``jump_times``). An output jump closer than
+    ``MIN_SEGMENT_POINTS`` samples to the record's ends or to a kept jump is dropped — a fast but
+    continuous transient right after an input step, or at the start of the record, is not a new
+    segment — while input jumps are always kept (and too-close ones are reported by the caller).
+    """
+    def found(name):
+        if given is not None and name in given:
+            return [float(x) for x in given[name]]
+        return detect_jumps(t, signals[name])
+
+    inside = lambda j: t[0] < j <= t[-1]
+    kept = sorted({round(j, 12) for n in signals if roles.get(n) == "input" for j in found(n) if inside(j)})
+    candidates = sorted({round(j, 12) for n in signals if roles.get(n) == "output" for j in found(n) if inside(j)})
+    if candidates:
+        pos = lambda j: int(np.searchsorted(t, j))          # first sample of the new segment (as segment_ids)
+        marks = [0, len(t)] + [pos(j) for j in kept]
+        for j in candidates:
+            k = pos(j)
+            if min(abs(k - m) for m in marks) >= MIN_SEGMENT_POINTS:
+                kept.append(j)
+                marks.append(k)
+        kept.sort()
+    return kept
+
+
 def from_data(data: Any, names: Iterable[str], *, roles: dict[str, str], segment: bool = True,
               min_points: int = 10) -> Series:
     """Validate ``data`` and keep the signals ``names``.
@@ -101,14 +133,7 @@ def from_data(data: Any, names: Iterable[str], *, roles: dict[str, str], segment
         signals[name] = _column(pool[name][1], name, len(t), path)
     jumps: list[float] = []
     if segment:
-        given = getattr(data, "jump_times", None)
-        inputs = [n for n in signals if roles.get(n) == "input"]
-        for name in inputs:
-            if given is not None and name in given:
-                jumps.extend(float(x) for x in given[name])
-            else:
-                jumps.extend(detect_jumps(t, signals[name]))
-        jumps = sorted({round(j, 12) for j in jumps if t[0] < j <= t[-1]})
+        jumps = _segment_jumps(t, signals, roles, getattr(data, "jump_times", None))
     series = Series(t=t, signals=signals, roles={n: roles[n] for n in signals}, jumps=jumps, path=path)
     for s, idx in enumerate(series.segments()):
         if len(idx) < MIN_SEGMENT_POINTS:

@@ -1,0 +1,75 @@
+"""Segmentation of the measured data at jumps of inputs and of measured outputs."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rpinn.elimination.errors import DataError
+from rpinn.learning.series import MIN_SEGMENT_POINTS, from_data
+
+ROLES = {"u": "input", "y": "output", "q": "output"}
+
+
+def _data(t, inputs, outputs, jump_times=None):
+    return SimpleNamespace(t=t, inputs=inputs, outputs=outputs, jump_times=jump_times)
+
+
+def test_a_jumping_output_starts_a_segment():
+    # a flow sensor on an unknown staircase inflow (the three-tank model's y3): no input, jumps in an output
+    t = np.linspace(0, 1, 501)
+    rng = np.random.default_rng(0)
+    q = np.where(t < 0.4, 1.0, 2.5) + 1e-3 * rng.standard_normal(t.size)
+    y = np.sin(3 * t) + 1e-3 * rng.standard_normal(t.size)
+    s = from_data(_data(t, {}, {"q": q, "y": y}), ["q", "y"], roles=ROLES)
+    assert s.jumps == [pytest.approx(0.4)]
+    assert [len(i) for i in s.segments()] == [200, 301]
+
+
+def test_smooth_outputs_and_start_transients_give_no_segment():
+    # a fast decay at the start of the record is steep, not a jump of its own
+    t = np.linspace(0, 1, 1001)
+    y = np.exp(-200 * t) + np.sin(2 * t)
+    s = from_data(_data(t, {}, {"y": y}), ["y"], roles=ROLES)
+    assert s.jumps == []
+
+
+def test_output_jump_next_to_an_input_jump_is_the_same_boundary():
+    t = np.linspace(0, 1, 1001)
+    u = np.where(t < 0.5, 1.0, 3.0)
+    y = np.where(t < 0.503, 0.0, 1.0)          # the output's step lands 3 samples after the input's
+    s = from_data(_data(t, {"u": u}, {"y": y}), ["u", "y"], roles=ROLES)
+    assert s.jumps == [pytest.approx(0.5)]
+
+
+def test_jump_times_given_for_an_output_are_used():
+    t = np.linspace(0, 1, 1001)
+    y = np.sin(4 * t)                           # smooth: detection would find nothing
+    s = from_data(_data(t, {}, {"y": y}, jump_times={"y": [0.25, 0.7]}), ["y"], roles=ROLES)
+    assert s.jumps == [0.25, 0.7]
+
+
+def test_input_jumps_too_close_are_still_an_error():
+    t = np.linspace(0, 1, 1001)
+    u = np.where(t < 0.5, 1.0, np.where(t < 0.505, 2.0, 3.0))
+    with pytest.raises(DataError, match="between input jumps has only"):
+        from_data(_data(t, {"u": u}, {}), ["u"], roles=ROLES)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.integers(1, 499), min_size=1, max_size=12, unique=True), st.integers(0, 2 ** 31 - 1))
+def test_output_segments_are_never_too_short(steps, seed):
+    # whatever the step positions of a jumping output, no output-made segment is shorter than the minimum
+    t = np.linspace(0, 1, 500)
+    rng = np.random.default_rng(seed)
+    q = np.zeros(t.size)
+    for k in sorted(steps):
+        q[k:] += rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 2.0)
+    s = from_data(_data(t, {}, {"q": q}), ["q"], roles=ROLES)
+    assert all(len(i) >= MIN_SEGMENT_POINTS for i in s.segments())
+    # every kept boundary is a real step of q
+    for j in s.jumps:
+        assert int(np.argmin(np.abs(t - j))) in steps
