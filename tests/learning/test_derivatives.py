@@ -129,3 +129,15 @@ def test_chunked_taylor_pass_equals_one_block(monkeypatch, n_nets):
         out.append((d.detach(), torch.cat([p.grad.reshape(-1) for p in net.parameters()]), x.grad))
     for a, b in zip(*out):
         assert torch.allclose(a, b, rtol=1e-12, atol=1e-13)
+
+
+def test_taylor_engine_in_float32_matches_float64():
+    g = torch.Generator().manual_seed(9)
+    net64 = BatchedMLP(2, (10, 8), 2, 2, generator=g)
+    net32 = BatchedMLP(2, (10, 8), 2, 2, dtype=torch.float32)
+    net32.load_state_dict({k: v.float() for k, v in net64.state_dict().items()})
+    x = torch.rand(2, 40, 2, dtype=torch.float64, generator=g)
+    d64 = TaylorEngine().derivatives(net64, x, 1, 3)
+    d32 = TaylorEngine().derivatives(net32, x.float(), 1, 3)
+    assert d32.dtype == torch.float32
+    assert torch.allclose(d32.double(), d64, rtol=1e-4, atol=1e-5 * float(d64.abs().max()))
