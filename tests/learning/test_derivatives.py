@@ -140,4 +140,4 @@ def test_taylor_engine_in_float32_matches_float64():
     d64 = TaylorEngine().derivatives(net64, x, 1, 3)
     d32 = TaylorEngine().derivatives(net32, x.float(), 1, 3)
     assert d32.dtype == torch.float32
-    assert torch.allclose(d32.double(), d64, rtol=1e-4, atol=1e-5 * float(d64.abs().max()))
+    assert torch.allclose(d32.double(), d64, rtol=1e-4, atol=1e-5 * float(d64.detach().abs().max()))
