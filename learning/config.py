@@ -33,6 +33,11 @@ class FitConfig:
         RMS size of its terms on the warm-up fit) or ``"none"`` (the paper's raw relations)
     varpro : solve the parameters by linear least squares for the current network (when every
         selected ARR is affine in them) instead of by gradient steps
+    continuity : join neighbouring segments' networks where the signals are continuous:
+        ``"structural"`` (values and every derivative up to the ARRs' order that the model's structure
+        keeps continuous across an input jump, :mod:`~rpinn.learning.continuity`), ``"values"``
+        (values only) or ``"none"`` (independent segments)
+    w_c : weight of the continuity term
     jump_margin : seconds after each input jump without residual collocation
     tol, patience : early stop when the relative change of the epoch loss stays below ``tol``
         for ``patience`` epochs
@@ -59,6 +64,8 @@ class FitConfig:
     residual: str = "sum_of_squares"
     arr_scale: str = "balanced"
     varpro: bool = True
+    continuity: str = "none"
+    w_c: float = 0.01
     jump_margin: float = 0.0
     tol: float = 1e-9
     patience: int = 10
@@ -80,6 +87,10 @@ class FitConfig:
             bad("dtype", f"unknown dtype {self.dtype!r}", "use float32 or float64")
         if self.residual not in ("sum_of_squares", "square_of_sum"):
             bad("residual", f"unknown residual form {self.residual!r}", "use sum_of_squares or square_of_sum")
+        if self.continuity not in ("structural", "values", "none"):
+            bad("continuity", f"unknown continuity {self.continuity!r}", "use structural, values or none")
+        if self.w_c < 0:
+            bad("w_c", f"w_c = {self.w_c} is negative", "use 0 or more")
         if self.arr_scale not in ("balanced", "data", "none"):
             bad("arr_scale", f"unknown ARR scaling {self.arr_scale!r}", "use balanced, data or none")
         for name in ("warmup_epochs", "warmup_lbfgs", "epochs", "lbfgs_iters"):

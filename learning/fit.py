@@ -26,7 +26,9 @@ from rpinn.elimination.errors import TrainingError
 
 from .config import FitConfig
 from .context import generator, torch_context
+from .continuity import continuous_orders
 from .derivatives import get_engine
+from .joins import Joins
 from .layout import Layout
 from .loss import ArrLoss
 from .network import SignalSurrogate
@@ -134,6 +136,8 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
         ly = (wd.unsqueeze(-1) * err * err).sum() / len(fitted)
         return ly, {"loss_y": float(ly.detach())}
 
+    joins = Joins(lay, fitted, _join_counts(bundle, roles, config, K) if not covs else {})
+
     def joint(idx, wd, wc):
         jets, pred0 = jets_at(idx)
         ly = data_loss(pred0, idx, wd)
@@ -141,7 +145,12 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
             pars.values = loss_r.solve(jets, wc)
         lr_ = loss_r.loss(jets, pars.current(), wc)
         loss = config.w_y * ly + config.w_r * lr_
-        return loss, {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
+        parts = {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
+        lc = joins.loss(net, engine)
+        if lc is not None:
+            loss = loss + config.w_c * lc
+            parts["loss_c"] = float(lc.detach())
+        return loss, parts
 
     history: dict = {}
     deadline = t_start + config.max_seconds
@@ -167,6 +176,9 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
             jets, pred0 = jets_at(full[0])
             target = float(data_loss(pred0, full[0], full[1]).detach()) * config.extra.get("balance", 1.0)
             loss_r.set_residual_scales({n: v[:, lay.colloc] for n, v in jets.items()}, pars.current(), target)
+        if joins.active:
+            jets, _ = jets_at(full[0])
+            joins.set_scales(jets, full[1])
         # 3. joint training
         trainer.adam("joint", lambda g: joint(*lay.sample(config.batch_size, g)), config.epochs, batches,
                      config.lr, gen, config.tol, config.patience)
@@ -180,6 +192,15 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
         raise
     return _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
                    arrs, loss_r)
+
+
+def _join_counts(bundle, roles, config, order):
+    """Derivatives to match across segment boundaries, per fitted signal (``config.continuity``)."""
+    if config.continuity == "none" or not bundle.model:
+        return {}
+    counts = continuous_orders(bundle.model, roles)
+    cap = 1 if config.continuity == "values" else order + 1     # never beyond the orders the ARRs use
+    return {n: min(c, cap) for n, c in counts.items()}
 
 
 def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
