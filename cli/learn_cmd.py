@@ -81,10 +81,12 @@ def _config_file(path: str) -> dict:
               help="Floating-point precision of the networks and residuals (default from the configuration).")
 @click.option("--threads", type=int, default=None, help="torch intra-op threads (default 1).")
 @click.option("--max-seconds", type=float, default=None, help="Training time budget.")
+@click.option("--continuity", type=click.Choice(["none", "values", "structural"]), default=None,
+              help="Join neighbouring segments where the outputs are continuous (default none; docs/learning.md).")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
               help="JSON file of FitConfig fields (docs/learning.md); command-line options win.")
 def learn(system, data_path, method, arrs, epochs, seed, device, output, plots, paper, engine, dtype, threads,
-          max_seconds, config_path):
+          max_seconds, continuity, config_path):
     """Learn the unknown parameters of SYSTEM from measured inputs and outputs."""
     from rpinn.learning import FitConfig, fit
     from rpinn.learning import paper as paper_config
@@ -95,7 +97,7 @@ def learn(system, data_path, method, arrs, epochs, seed, device, output, plots, 
     if arrs:
         opts["arrs"] = [a.strip() for a in arrs.split(",") if a.strip()]
     for key, val in (("epochs", epochs), ("engine", engine), ("dtype", dtype), ("threads", threads),
-                     ("max_seconds", max_seconds)):
+                     ("max_seconds", max_seconds), ("continuity", continuity)):
         if val is not None:
             opts[key] = val
     config = (paper_config(**opts) if paper else FitConfig(**opts)).validate()
