@@ -144,11 +144,11 @@ def bench_friction(model, bundle, seeds, quick, budget, methods):
     rows = []
     for seed in seeds:
         data = simulate(model, seed=seed)
-        for method in ("rpinn", "rpinn-joined", "state-pinn"):
+        for method, base, extra in (("rpinn", "rpinn", {}), ("rpinn-joined", "rpinn", {"continuity": "structural"}),
+                                    ("state-pinn", "state-pinn", {}),
+                                    ("state-pinn-joined", "state-pinn", {"continuity": "values"})):
             if method in methods:
-                extra = {"continuity": "structural"} if method == "rpinn-joined" else {}
-                r = fit(bundle, data, FitConfig(method=method.replace("-joined", ""), seed=seed, max_seconds=budget,
-                                                **extra))
+                r = fit(bundle, data, FitConfig(method=base, seed=seed, max_seconds=budget, **extra))
                 rows.append((method, seed, r.estimates, r.seconds))
                 print(f"  {method} seed {seed}: {r.estimates} in {r.seconds:.1f} s", flush=True)
         if "oe" in methods:
@@ -168,7 +168,7 @@ def bench_friction(model, bundle, seeds, quick, budget, methods):
     for m, s, est, sec in rows:
         errs = [100 * abs(est[n] - true[n]) / abs(true[n]) for n in names]
         print(f"{m:18s} {s:4d} " + " ".join(f"{e:10.3f}" for e in errs) + f" {sec:8.1f}")
-    for m in ("rpinn", "rpinn-joined", "state-pinn", "output-error LS"):
+    for m in ("rpinn", "rpinn-joined", "state-pinn", "state-pinn-joined", "output-error LS"):
         sel = [r for r in rows if r[0] == m]
         if not sel:
             continue
@@ -186,7 +186,8 @@ def main():
     ap.add_argument("--bundle", default=None, help="ARR bundle JSON (only if derive() is unavailable)")
     ap.add_argument("--budget", type=float, default=120.0, help="training seconds per fit (default 120)")
     ap.add_argument("--methods", default="rpinn,state-pinn,oe",
-                    help="subset of rpinn,rpinn-joined (--continuity structural),state-pinn,oe")
+                    help="subset of rpinn,rpinn-joined (--continuity structural),state-pinn,"
+                         "state-pinn-joined (--continuity values: states joined across jumps),oe")
     a = ap.parse_args()
     skip = set(filter(None, a.skip.split(",")))
     seeds = [int(s) for s in a.seeds.split(",")] if a.seeds else ([0] if a.quick else [0, 1, 2, 3, 4])

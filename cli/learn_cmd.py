@@ -82,7 +82,8 @@ def _config_file(path: str) -> dict:
 @click.option("--threads", type=int, default=None, help="torch intra-op threads (default 1).")
 @click.option("--max-seconds", type=float, default=None, help="Training time budget.")
 @click.option("--continuity", type=click.Choice(["none", "values", "structural"]), default=None,
-              help="Join neighbouring segments where the outputs are continuous (default none; docs/learning.md).")
+              help="Join neighbouring segments where the signals are continuous (default none; state-pinn "
+                   "joins its states for values or structural; docs/learning.md).")
 @click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
               help="JSON file of FitConfig fields (docs/learning.md); command-line options win.")
 def learn(system, data_path, method, arrs, epochs, seed, device, output, plots, paper, engine, dtype, threads,

@@ -36,7 +36,8 @@ class FitConfig:
     continuity : join neighbouring segments' networks where the signals are continuous:
         ``"structural"`` (values and every derivative up to the ARRs' order that the model's structure
         keeps continuous across an input jump, :mod:`~rpinn.learning.continuity`), ``"values"``
-        (values only) or ``"none"`` (independent segments)
+        (values only) or ``"none"`` (default: independent segments). The state PINN joins its
+        states' values for either of the first two (``docs/learning.md`` has the measurements)
     w_c : weight of the continuity term
     jump_margin : seconds after each input jump without residual collocation
     tol, patience : early stop when the relative change of the epoch loss stays below ``tol``
