@@ -25,28 +25,19 @@ from __future__ import annotations
 import math
 
 from rpinn.elimination.ast import signal_orders
+from rpinn.elimination.structural.graph import max_matching
 
 SMOOTH = 10 ** 6
 """The count of a signal no jump reaches (continuous to every order)."""
 
 
 def _match(candidates: dict[str, list[str]]) -> dict[str, str]:
-    """Maximum matching equation -> unknown (Kuhn's augmenting paths, in sorted order: deterministic)."""
-    owner: dict[str, str] = {}
-
-    def augment(eq, seen):
-        for v in candidates[eq]:
-            if v in seen:
-                continue
-            seen.add(v)
-            if v not in owner or augment(owner[v], seen):
-                owner[v] = eq
-                return True
-        return False
-
-    for eq in sorted(candidates):
-        augment(eq, set())
-    return {eq: v for v, eq in owner.items()}
+    """Maximum matching equation -> unknown (the structural analysis' matching, on names; deterministic)."""
+    eqs = sorted(candidates)
+    names = sorted({v for vs in candidates.values() for v in vs})
+    index = {v: i for i, v in enumerate(names)}
+    m = max_matching([[index[v] for v in candidates[e]] for e in eqs])
+    return {eqs[e]: names[v] for e, v in m.items()}
 
 
 def continuous_orders(model: dict, roles: dict[str, str]) -> dict[str, int]:
