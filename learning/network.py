@@ -90,6 +90,10 @@ class SignalSurrogate(nn.Module):
         self.n_cov = n_cov
         self.net = BatchedMLP(n_cov + 1, hidden, len(self.names), len(centres), dtype=dtype, generator=generator)
 
+    def scale(self) -> torch.Tensor:
+        """Physical units per network output unit, ``(n_out,)`` (the standard deviations here)."""
+        return self.std
+
     def init_output_bias(self, seg_means: torch.Tensor) -> None:
         """Start each segment's output at its mean (standardised), shape ``(S, n_out)``."""
         with torch.no_grad():
@@ -109,6 +113,6 @@ class SignalSurrogate(nn.Module):
         d = engine.derivatives(self.net, self.inputs(t, cov), self.n_cov, order)
         k = torch.arange(order + 1, dtype=d.dtype, device=d.device)
         tscale = self.halves[None, :] ** (-k[:, None])            # (K+1, S)
-        out = d * tscale[:, :, None, None] * self.std
+        out = d * tscale[:, :, None, None] * self.scale()
         out[0] = out[0] + self.mean
         return out

@@ -19,11 +19,11 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from .network import BatchedMLP
+from .network import SignalSurrogate
 
 
-class UnknownNets(nn.Module):
-    """``U`` unknowns on ``S`` segments.
+class UnknownNets(SignalSurrogate):
+    """``U`` unknowns on ``S`` segments: a :class:`SignalSurrogate` with a standardisation per unknown.
 
     Parameters
     ----------
@@ -35,17 +35,12 @@ class UnknownNets(nn.Module):
     """
 
     def __init__(self, names, centres, halves, hidden, *, dtype, generator=None):
-        super().__init__()
-        self.names = list(names)
-        U, S = len(self.names), len(centres)
-        self.U, self.S = U, S
-        self.register_buffer("mean", torch.zeros(U, dtype=dtype))
-        self.register_buffer("std", torch.ones(U, dtype=dtype))
-        self.register_buffer("centres", torch.as_tensor(centres, dtype=dtype))
-        self.register_buffer("halves", torch.as_tensor(halves, dtype=dtype))
+        U = len(names)
+        super().__init__(names, torch.zeros(U, dtype=dtype), torch.ones(U, dtype=dtype), centres, halves, hidden,
+                         dtype=dtype, generator=generator)
+        self.U, self.S = U, len(centres)
         self.register_buffer("learn_scale", torch.zeros(U, dtype=torch.bool))
         self.log_scale = nn.Parameter(torch.zeros(U, dtype=dtype))
-        self.net = BatchedMLP(1, hidden, U, S, dtype=dtype, generator=generator)
 
     def index(self, name: str) -> int:
         return self.names.index(name)
@@ -58,21 +53,10 @@ class UnknownNets(nn.Module):
             b = self.net.biases[-1]                                              # (S, 1, U)
             b[:, 0, j] = (segment_means.to(b.dtype) - mean) / std
 
-    def _tau(self, t: torch.Tensor) -> torch.Tensor:
-        return ((t - self.centres[:, None]) / self.halves[:, None]).unsqueeze(-1)  # (S, B, 1)
-
-    def factor(self) -> torch.Tensor:
+    def scale(self) -> torch.Tensor:
+        """``std * exp(log_scale)`` for the unknowns with a learned scale, ``std`` for the others."""
         return self.std * torch.where(self.learn_scale, torch.exp(self.log_scale), torch.ones_like(self.log_scale))
 
     def standardised(self, t: torch.Tensor) -> torch.Tensor:
         """Raw network outputs ``(S, B, U)`` (``(x - mean) / std`` for an unknown with a fixed scale)."""
-        return self.net(self._tau(t))
-
-    def jets(self, t: torch.Tensor, order: int, engine) -> torch.Tensor:
-        """Physical values and time derivatives ``(order+1, S, B, U)``."""
-        d = engine.derivatives(self.net, self._tau(t), 0, order)                # (K+1, S, B, U)
-        k = torch.arange(order + 1, dtype=d.dtype, device=d.device)
-        tscale = self.halves[None, :] ** (-k[:, None])                          # (K+1, S)
-        out = d * tscale[:, :, None, None] * self.factor()
-        out[0] = out[0] + self.mean
-        return out
+        return self(t)

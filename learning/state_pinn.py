@@ -76,16 +76,6 @@ def fit_state_pinn(bundle, data, config, *, progress=None) -> FitResult:
         return _StatePinn(bundle, data, config, device, dtype, progress).run()
 
 
-class _NetsView:
-    """:class:`UnknownNets` seen through the ``jets(t, cov, order, engine)`` signature :class:`Joins` uses."""
-
-    def __init__(self, nets):
-        self.nets = nets
-
-    def jets(self, t, cov, order, engine):
-        return self.nets.jets(t, order, engine)
-
-
 def _wmean(v, w):
     return float((v * w).sum() / w.sum().clamp_min(1e-300))
 
@@ -149,7 +139,7 @@ class _StatePinn:
     def jets_at(self, idx, frozen=(), raw_inputs=False):
         """Jets of the unknowns (networks) and of the signals (data; inputs smoothed unless ``raw_inputs``)."""
         lay = self.lay
-        d = self.nets.jets(lay.take(lay.t, idx), self.K, self.engine)
+        d = self.nets.jets(lay.take(lay.t, idx), None, self.K, self.engine)
         jets = {n: (d[..., j].detach() if n in frozen else d[..., j]) for j, n in enumerate(self.nets.names)
                 if n not in self.smooth or (n in self.targets and not raw_inputs)}
         for s in self.sig_names:
@@ -176,7 +166,7 @@ class _StatePinn:
         lr_ = self.lphys.loss(jets, self.pars.current(), wc) * self.balance
         loss = self.config.w_y * ly + self.config.w_r * lr_
         parts = {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
-        lc = self.joins.loss(_NetsView(self.nets), self.engine)
+        lc = self.joins.loss(self.nets, self.engine)
         if lc is not None:
             loss = loss + self.config.w_c * lc
             parts["loss_c"] = float(lc.detach())
