@@ -141,3 +141,16 @@ def test_taylor_engine_in_float32_matches_float64():
     d32 = TaylorEngine().derivatives(net32, x.float(), 1, 3)
     assert d32.dtype == torch.float32
     assert torch.allclose(d32.double(), d64, rtol=1e-4, atol=1e-5 * float(d64.detach().abs().max()))
+
+
+def test_taylor_gradients_match_autograd_on_a_wide_padded_layer():
+    # widths above 64 that are not a multiple of 16 take the padded input-gradient product
+    g = torch.Generator().manual_seed(21)
+    net = BatchedMLP(2, (70, 66), 2, 1, generator=g)
+    x = torch.rand(1, 40, 2, dtype=torch.float64, generator=g)
+    grads = []
+    for eng in (TaylorEngine(), AutogradEngine()):
+        net.zero_grad()
+        eng.derivatives(net, x, 1, 3).pow(2).sum().backward()
+        grads.append(torch.cat([p.grad.reshape(-1) for p in net.parameters()]))
+    assert torch.allclose(grads[0], grads[1], rtol=0, atol=1e-10 * float(grads[1].abs().max()))
