@@ -27,15 +27,22 @@ def test_engines_agree(order, n_in, time_col, n_nets):
     assert torch.allclose(a, b, rtol=0, atol=1e-10 * max(1.0, float(b.detach().abs().max())))
 
 
+def _weight_grads(net, x, time_col, order, weight=None):
+    """Flattened weight gradients of ``sum((D * weight)^2)`` through each engine: ``[taylor, autograd]``."""
+    grads = []
+    for eng in (TaylorEngine(), AutogradEngine()):
+        net.zero_grad()
+        d = eng.derivatives(net, x, time_col, order)
+        (d if weight is None else d * weight).pow(2).sum().backward()
+        grads.append(torch.cat([p.grad.reshape(-1) for p in net.parameters()]))
+    return grads
+
+
 def test_taylor_gradients_match_autograd_gradients():
     g = torch.Generator().manual_seed(3)
     net = BatchedMLP(1, (8, 8), 2, 1, generator=g)
     x = torch.rand(1, 30, 1, dtype=torch.float64, generator=g)
-    grads = []
-    for eng in (TaylorEngine(), AutogradEngine()):
-        net.zero_grad()
-        (eng.derivatives(net, x, 0, 3) ** 2).sum().backward()
-        grads.append(torch.cat([p.grad.reshape(-1) for p in net.parameters()]))
+    grads = _weight_grads(net, x, 0, 3)
     assert torch.allclose(grads[0], grads[1], atol=1e-10)
 
 
@@ -90,11 +97,7 @@ def test_taylor_gradients_match_autograd_on_several_segments_and_all_orders():
     net = BatchedMLP(2, (7, 6, 5), 2, 3, generator=g)
     x = torch.rand(3, 20, 2, dtype=torch.float64, generator=g)
     w = torch.rand(5, 3, 20, 2, dtype=torch.float64, generator=g)
-    grads = []
-    for eng in (TaylorEngine(), AutogradEngine()):
-        net.zero_grad()
-        (eng.derivatives(net, x, 1, 4) * w).pow(2).sum().backward()
-        grads.append(torch.cat([p.grad.reshape(-1) for p in net.parameters()]))
+    grads = _weight_grads(net, x, 1, 4, w)
     assert torch.allclose(grads[0], grads[1], rtol=0, atol=1e-10 * float(grads[1].abs().max()))
 
 
@@ -148,9 +151,5 @@ def test_taylor_gradients_match_autograd_on_a_wide_padded_layer():
     g = torch.Generator().manual_seed(21)
     net = BatchedMLP(2, (70, 66), 2, 1, generator=g)
     x = torch.rand(1, 40, 2, dtype=torch.float64, generator=g)
-    grads = []
-    for eng in (TaylorEngine(), AutogradEngine()):
-        net.zero_grad()
-        eng.derivatives(net, x, 1, 3).pow(2).sum().backward()
-        grads.append(torch.cat([p.grad.reshape(-1) for p in net.parameters()]))
+    grads = _weight_grads(net, x, 1, 3)
     assert torch.allclose(grads[0], grads[1], rtol=0, atol=1e-10 * float(grads[1].abs().max()))
