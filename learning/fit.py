@@ -165,19 +165,16 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
                       params=list(net.parameters()))
         # 2. ARR scales and initial parameters from the warm-up surrogate
         full = lay.full()
+        jets, pred0 = jets_at(full[0])           # the warm-up surrogate: it does not change in this step
         if config.arr_scale != "none":
-            jets, _ = jets_at(full[0])
             loss_r.set_scales({n: v[:, lay.colloc] for n, v in jets.items()},
                               {n: torch.as_tensor(loss_r.guess[n], dtype=dtype, device=device) for n in names})
         if use_varpro:
-            jets, _ = jets_at(full[0])
             pars.values = loss_r.solve(jets, full[2])
         if config.arr_scale == "balanced" and use_varpro:   # needs the least-squares parameters; else "data"
-            jets, pred0 = jets_at(full[0])
             target = float(data_loss(pred0, full[0], full[1]).detach()) * config.extra.get("balance", 1.0)
             loss_r.set_residual_scales({n: v[:, lay.colloc] for n, v in jets.items()}, pars.current(), target)
         if joins.active:
-            jets, _ = jets_at(full[0])
             joins.set_scales(jets, full[1])
         # 3. joint training
         trainer.adam("joint", lambda g: joint(*lay.sample(config.batch_size, g)), config.epochs, batches,
