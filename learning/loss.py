@@ -123,6 +123,9 @@ class ArrLoss:
             A = torch.stack([torch.cat(cols[n]) for n in self.used], dim=1)
             b = torch.cat(rhs)
             An, bn = A.cpu().numpy(), b.cpu().numpy()
+        if not (np.isfinite(An).all() and np.isfinite(bn).all()):
+            # non-finite jets (a diverged network): the loss is not finite either, and the trainer stops
+            return {n: (math.nan if n in self.used else self.guess[n]) for n in self.names}
         norms = np.maximum(np.sqrt((An * An).sum(0)), 1e-300)
         mu = np.linalg.lstsq(An / norms, bn, rcond=None)[0] / norms
         out = {n: self.guess[n] for n in self.names}

@@ -135,12 +135,21 @@ class Trainer:
                                 line_search_fn="strong_wolfe")
         last = {}
         self.best = math.inf
+        seen = [math.inf]                                   # the lowest finite loss of this stage's evaluations
 
         def closure():
             opt.zero_grad(set_to_none=True)
             loss, parts = full_loss()
-            if torch.isfinite(loss):
-                loss.backward()
+            value = float(loss.detach())
+            wall = DIVERGE * max(seen[0], 1e-300) if math.isfinite(seen[0]) else math.inf
+            if not math.isfinite(value) or value > wall:
+                # a line-search trial far uphill (or non-finite): report a finite wall with no gradient, so
+                # the strong Wolfe search rejects the step and shrinks it; its cubic interpolation on an
+                # infinite or astronomically large value would otherwise give a NaN step length
+                last["loss"], last["parts"] = loss, parts
+                return torch.tensor(wall if math.isfinite(wall) else value, dtype=torch.float64)
+            seen[0] = min(seen[0], value)
+            loss.backward()
             last["loss"], last["parts"] = loss, parts
             return loss
 

@@ -60,18 +60,17 @@ def _tanh(x, out):
 
 
 def _tanh_forward(X, Y, Z, x1=None):
-    """Fill ``Y[:, k]`` (tanh series) and ``Z[:, k]`` (``1 - y^2`` series, ``k < q``) from ``X``.
+    """Fill ``Y[:, k]`` (tanh series) and ``Z[:, k]`` (``1 - y^2`` series) from ``X``, ``k = 0..q``.
 
-    Series are stored coefficient-second: ``X, Y`` have shape ``(S, q+1, ...)``,
-    ``Z`` ``(S, q, ...)``. If ``x1`` is given the input series is sparse:
-    ``x_0 = X[:, 0]``, ``x_1 = x1`` (broadcast), ``x_k = 0`` for ``k >= 2``
-    (only ``X[:, 0]`` is read).
+    Series are stored coefficient-second: ``X, Y, Z`` have shape ``(S, q+1, ...)``.
+    The recurrence needs ``z_k`` for ``k < q`` only; ``z_q`` is for the
+    backward (:func:`_tanh_backward`). If ``x1`` is given the input series is
+    sparse: ``x_0 = X[:, 0]``, ``x_1 = x1`` (broadcast), ``x_k = 0`` for
+    ``k >= 2`` (only ``X[:, 0]`` is read).
     """
     X, Y, Z = X.unbind(1), Y.unbind(1), Z.unbind(1)
     q = len(Y) - 1
     _tanh(X[0], Y[0])
-    if q == 0:
-        return
     torch.addcmul(torch.ones((), dtype=Y[0].dtype, device=Y[0].device), Y[0], Y[0], value=-1.0, out=Z[0])
     for k in range(1, q + 1):
         yk = Y[k]
@@ -80,49 +79,34 @@ def _tanh_forward(X, Y, Z, x1=None):
         else:
             for j in range(1, k + 1):
                 _fma(yk, X[j], Z[k - j], j / k, j == 1)
-        if k < q:
-            zk = Z[k]
-            for i in range((k + 1) // 2):                       # the symmetric pairs twice ...
-                _fma(zk, Y[i], Y[k - i], -2.0, i == 0)
-            if k % 2 == 0:                                      # ... and the middle square once
-                zk.addcmul_(Y[k // 2], Y[k // 2], value=-1.0)
+        zk = Z[k]
+        for i in range((k + 1) // 2):                           # the symmetric pairs twice ...
+            _fma(zk, Y[i], Y[k - i], -2.0, i == 0)
+        if k % 2 == 0:                                          # ... and the middle square once
+            zk.addcmul_(Y[k // 2], Y[k // 2], value=-1.0)
 
 
-def _tanh_backward(GY, X, Y, Z, x1=None):
-    """Adjoint of :func:`_tanh_forward`: overwrite ``GY`` (grad of ``Y``) and return the grad of ``X``.
+def _tanh_backward(GY, Z, x1=None):
+    """Adjoint of :func:`_tanh_forward`: the grad of ``X`` from the grad ``GY`` of ``Y``.
 
-    With a sparse input (``x1`` given) only the grads of ``x_0`` and ``x_1``
-    are returned (shape ``(S, 2, ...)``; the grad of ``x_1`` is not reduced over
-    its broadcast dimensions).
+    ``y(h) = tanh(x(h))``, so a change of ``x_j`` by ``e`` changes ``y(h)`` by
+    ``tanh'(x(h)) e h^j = z(h) e h^j`` to first order: ``dy_k/dx_j = z_{k-j}``
+    and ``gx_j = sum_{k>=j} gy_k z_{k-j}`` -- ``(q+1)(q+2)/2`` multiply-adds,
+    with no adjoint of the recurrence itself and no need of ``X``. With a
+    sparse input (``x1`` given) only the grads of ``x_0`` and ``x_1`` are
+    returned (shape ``(S, 2, ...)``; that of ``x_1`` is not reduced over its
+    broadcast dimensions).
     """
-    S, K = Y.shape[:2]
-    q = K - 1
-    GXt = torch.empty((S, 2 if x1 is not None else K, *Y.shape[2:]), dtype=Y.dtype, device=Y.device)
-    GX, GY, X, Y, Z = GXt.unbind(1), GY.unbind(1), X.unbind(1), Y.unbind(1), Z.unbind(1)
-    if q == 0:
-        torch.mul(GY[0], 1.0 - Y[0] * Y[0], out=GX[0])
-        return GXt
-    GZ = torch.empty((q, *Z[0].shape), dtype=Z[0].dtype, device=Z[0].device).unbind(0)
-    # GX[j] (j >= 1) and GZ[m] are first written at k = q (y_q's terms touch them all; with a sparse input
-    # GZ[k-1] has the single contribution of y_k), then accumulated
-    for k in range(q, 0, -1):
-        first = k == q
-        if k < q:
-            # z_k = -sum_{m=0}^{k} y_m y_{k-m}: d z_k / d y_m = -2 y_{k-m}
-            gz = GZ[k]
-            for m in range(k + 1):
-                GY[m].addcmul_(gz, Y[k - m], value=-2.0)
-        # y_k = sum_{j=1}^{k} (j/k) x_j z_{k-j}
-        gy = GY[k]
-        if x1 is not None:
-            _fma(GX[1], gy, Z[k - 1], 1.0 / k, first)
-            _fma(GZ[k - 1], gy, x1, 1.0 / k, True)        # the only contribution to z_{k-1}
-        else:
-            for j in range(1, k + 1):
-                _fma(GX[j], gy, Z[k - j], j / k, first)
-                _fma(GZ[k - j], gy, X[j], j / k, first)
-    GY[0].addcmul_(GZ[0], Y[0], value=-2.0)                # z_0 = 1 - y_0^2
-    torch.mul(GY[0], Z[0], out=GX[0])                      # x_0: tanh' = z_0
+    S, K = GY.shape[:2]
+    J = 2 if x1 is not None else K
+    GXt = torch.empty((S, J, *GY.shape[2:]), dtype=GY.dtype, device=GY.device)
+    GX, GY, Z = GXt.unbind(1), GY.unbind(1), Z.unbind(1)
+    for j in range(min(J, K)):
+        torch.mul(GY[j], Z[0], out=GX[j])
+        for k in range(j + 1, K):
+            GX[j].addcmul_(GY[k], Z[k - j])
+    if J > K:                                                   # order 0 with a sparse input: x_1 unused
+        GX[1].zero_()
     return GXt
 
 
@@ -135,7 +119,7 @@ def tanh_series(x: list) -> list[torch.Tensor]:
     x0 = x[0]
     X = torch.stack([c if c is not None else torch.zeros_like(x0) for c in x]).unsqueeze(0)
     Y = torch.empty_like(X)
-    Z = torch.empty_like(X[:, :-1])
+    Z = torch.empty_like(X)
     _tanh_forward(X, Y, Z)
     return list(Y[0].unbind(0))
 
@@ -185,26 +169,57 @@ def chunk_points(order: int, n_nets: int, width: int, itemsize: int, n_points: i
     return n_points if c >= n_points else int(c)
 
 
+def tail_start(widths, order: int, n_nets: int, itemsize: int, n_points: int) -> int:
+    """Index of the first tanh layer of the *narrow tail*: the layers run on all points at once.
+
+    ``widths[l]`` is the width of tanh layer ``l + 1``. The tail is the longest
+    suffix of layers (never the first, whose input series is sparse) whose
+    series for all ``n_points`` fit :data:`CHUNK_BYTES`: there a block sweep
+    would only multiply the fixed cost per operation (on the paper's network,
+    the layers of 16, 8, 4 and 2 units). Returns ``len(widths) + 1`` when the
+    tail is empty.
+    """
+    s = len(widths) + 1
+    while s > 2 and (order + 1) * n_nets * widths[s - 2] * itemsize * n_points <= CHUNK_BYTES:
+        s -= 1
+    return s
+
+
+def _propagate(X, ws, bs, K, saved, x1=None):
+    """Push the pre-activation series ``X`` through ``tanh`` and ``ws[i]`` for every ``i``; save each ``Y, Z``.
+
+    ``x1`` marks a sparse input series (first layer: only ``X[:, 0]`` stored, ``x_1 = x1``).
+    """
+    S, _, c, _ = X.shape
+    for i in range(len(ws)):
+        Y = torch.empty((S, K, c, X.shape[-1]), dtype=X.dtype, device=X.device)
+        Z = torch.empty_like(Y)
+        _tanh_forward(X, Y, Z, x1 if i == 0 else None)
+        saved += [Y, Z]
+        X = _linear(Y, ws[i], bs[i])
+    return X
+
+
+def _propagate_backward(G, ws, series, gws, gbs, x1=None):
+    """Adjoint of :func:`_propagate`: accumulate the weight grads, return the grad of its input series."""
+    for i in range(len(ws) - 1, -1, -1):
+        Y, Z = series[2 * i:2 * i + 2]
+        GY = _linear_backward(G, Y, ws[i], gws[i], gbs[i])
+        G = _tanh_backward(GY, Z, x1 if i == 0 else None)
+    return G
+
+
 def _forward_chunk(x, ws, bs, time_col, K, saved):
-    """Series of the network outputs ``(S, K, c, n_out)`` for the points ``x (S, c, n_in)``."""
+    """Series ``(S, K, c, n)`` of the output of ``ws[-1]`` for the points ``x (S, c, n_in)``."""
     X = torch.baddbmm(bs[0], x, ws[0]).unsqueeze(1)          # only x_0 is stored for the first layer
     x1 = ws[0][:, time_col:time_col + 1, :]                   # (S, 1, a): the same for every point
-    S, _, c, _ = X.shape
-    for li in range(1, len(ws)):
-        Y = torch.empty((S, K, c, X.shape[-1]), dtype=X.dtype, device=X.device)
-        Z = torch.empty_like(Y[:, :-1])
-        _tanh_forward(X, Y, Z, x1 if li == 1 else None)
-        saved += [X, Y, Z]
-        X = _linear(Y, ws[li], bs[li])
-    return X
+    return _propagate(X, ws[1:], bs[1:], K, saved, x1)
 
 
 def _backward_chunk(G, x, ws, series, time_col, gws, gbs):
     """Adjoint of :func:`_forward_chunk`: accumulate the weight grads, return the grad of ``x``'s pre-activation."""
-    for li in range(len(ws) - 1, 0, -1):
-        X, Y, Z = series[3 * (li - 1):3 * li]
-        GY = _linear_backward(G, Y, ws[li], gws[li], gbs[li])
-        G = _tanh_backward(GY, X, Y, Z, ws[0][:, time_col:time_col + 1, :] if li == 1 else None)
+    x1 = ws[0][:, time_col:time_col + 1, :]
+    G = _propagate_backward(G, ws[1:], series, gws[1:], gbs[1:], x1)
     g0 = G[:, 0]                                                # (S, c, a): grad of the first pre-activation
     gws[0].baddbmm_(x.transpose(1, 2), g0)
     gws[0][:, time_col, :] += G[:, 1].sum(1)                    # x_1 = W[time_col] at every point
@@ -213,7 +228,11 @@ def _backward_chunk(G, x, ws, series, time_col, gws, gbs):
 
 
 class _TaylorMLP(torch.autograd.Function):
-    """Taylor coefficients ``(S, q+1, M, n_out)`` of a tanh :class:`BatchedMLP` along one input column."""
+    """Taylor coefficients ``(S, q+1, M, n_out)`` of a tanh :class:`BatchedMLP` along one input column.
+
+    The layers before the narrow tail (:func:`tail_start`) sweep blocks of
+    points (:func:`chunk_points`); the tail runs on all points at once.
+    """
 
     @staticmethod
     def forward(ctx, x, time_col, order, *params):
@@ -222,14 +241,17 @@ class _TaylorMLP(torch.autograd.Function):
         S, M, _ = x.shape
         c = chunk_points(order, S, max(w.shape[-1] for w in ws), x.element_size(), M)
         bounds = [(i, min(i + c, M)) for i in range(0, M, c)]
+        s = tail_start([w.shape[-1] for w in ws[:-1]], order, S, x.element_size(), M) if len(bounds) > 1 \
+            else len(ws)
         saved = []
         if len(bounds) == 1:
             out = _forward_chunk(x, ws, bs, time_col, K, saved)
         else:
-            out = torch.empty((S, K, M, ws[-1].shape[-1]), dtype=x.dtype, device=x.device)
+            head = torch.empty((S, K, M, ws[s - 1].shape[-1]), dtype=x.dtype, device=x.device)
             for i, j in bounds:
-                out[:, :, i:j] = _forward_chunk(x[:, i:j], ws, bs, time_col, K, saved)
-        ctx.time_col, ctx.n_params, ctx.bounds = time_col, len(params), bounds
+                head[:, :, i:j] = _forward_chunk(x[:, i:j], ws[:s], bs[:s], time_col, K, saved)
+            out = _propagate(head, ws[s:], bs[s:], K, saved)
+        ctx.time_col, ctx.n_params, ctx.bounds, ctx.tail = time_col, len(params), bounds, s
         ctx.save_for_backward(x, *params, *saved)
         return out
 
@@ -238,14 +260,16 @@ class _TaylorMLP(torch.autograd.Function):
     def backward(ctx, G):
         x, *rest = ctx.saved_tensors
         params, series = rest[:ctx.n_params], rest[ctx.n_params:]
-        ws = params[0::2]
+        ws, s = params[0::2], ctx.tail
         gws = [torch.zeros_like(w) for w in ws]
         gbs = [torch.zeros_like(b) for b in params[1::2]]
         gx = torch.empty_like(x) if ctx.needs_input_grad[0] else None
-        per = 3 * (len(ws) - 1)
+        per = 2 * (s - 1)                                        # series saved per block of the head
+        if s < len(ws):
+            G = _propagate_backward(G, ws[s:], series[len(ctx.bounds) * per:], gws[s:], gbs[s:])
         for n, (i, j) in enumerate(ctx.bounds):
-            g0 = _backward_chunk(G[:, :, i:j].contiguous(), x[:, i:j], ws, series[n * per:(n + 1) * per],
-                                 ctx.time_col, gws, gbs)
+            g0 = _backward_chunk(G[:, :, i:j].contiguous(), x[:, i:j], ws[:s], series[n * per:(n + 1) * per],
+                                 ctx.time_col, gws[:s], gbs[:s])
             if gx is not None:
                 torch.bmm(g0, ws[0].transpose(1, 2), out=gx[:, i:j])
         grads = [g for wb in zip(gws, gbs) for g in wb]

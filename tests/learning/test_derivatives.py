@@ -112,19 +112,25 @@ def test_taylor_engine_is_once_differentiable():
 
 
 @pytest.mark.parametrize("n_nets", [1, 2])
-def test_chunked_taylor_pass_equals_one_block(monkeypatch, n_nets):
-    # the forward and the backward sweep blocks of points; the block boundaries must not change anything
+@pytest.mark.parametrize("units, blocks, tail", [(0, 5, 4), (3, 3, 3), (6, 2, 2)])
+def test_chunked_taylor_pass_equals_one_block(monkeypatch, n_nets, units, blocks, tail):
+    # the forward and the backward sweep blocks of points, then run the narrow tail on all points at once;
+    # neither the block boundaries nor the tail may change anything
     import rpinn.learning.derivatives.taylor as taylor
     g = torch.Generator().manual_seed(5)
-    net = BatchedMLP(2, (6, 5), 2, n_nets, generator=g)
+    net = BatchedMLP(2, (7, 6, 3), 2, n_nets, generator=g)
     x0 = torch.rand(n_nets, 23, 2, dtype=torch.float64, generator=g)
     w = torch.rand(4, n_nets, 23, 2, dtype=torch.float64, generator=g)
     out = []
     for chunk in (False, True):
         if chunk:
-            monkeypatch.setattr(taylor, "CHUNK_BYTES", 1)
-            monkeypatch.setattr(taylor, "MIN_CHUNK", 5)            # 23 points -> 5 blocks, the last short
-            assert taylor.chunk_points(3, n_nets, 6, 8, 23) == 5
+            # 23 points of order-3 float64 series take 736 bytes per unit and network: the tail is the
+            # layers of at most `units` units, and blocks of the 7-unit layer get the rest of the budget
+            monkeypatch.setattr(taylor, "CHUNK_BYTES", max(1, 736 * n_nets * units))
+            monkeypatch.setattr(taylor, "MIN_CHUNK", 5)
+            c = taylor.chunk_points(3, n_nets, 7, 8, 23)
+            assert len(range(0, 23, c)) == blocks
+            assert taylor.tail_start([7, 6, 3], 3, n_nets, 8, 23) == tail
         net.zero_grad()
         x = x0.clone().requires_grad_(True)
         d = TaylorEngine().derivatives(net, x, 1, 3)

@@ -1,0 +1,46 @@
+"""The training loops' guards (learning/optim.py)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from rpinn.elimination.errors import TrainingError
+from rpinn.learning.optim import Trainer
+
+
+def _trainer(p):
+    return Trainer([p], lambda: {"p": float(p.detach())}, {})
+
+
+@pytest.mark.parametrize("uphill", [math.inf, math.nan, 1e300])
+def test_lbfgs_steps_back_from_a_line_search_trial_that_is_not_finite(uphill):
+    # a pseudo-Huber loss sqrt(1 + (p - 3)^2) that "explodes" beyond p = 4: from p = 0 the flat tails make
+    # L-BFGS's second trial land at p = 5.46. Left to the strong Wolfe search, the cubic interpolation on
+    # that value gives a NaN step and the stage dies; with the wall the search shrinks the step instead
+    p = torch.zeros((), dtype=torch.float64, requires_grad=True)
+
+    def loss():
+        f = torch.sqrt(1.0 + (p - 3.0) ** 2)
+        if float(p.detach()) > 4.0:
+            f = f + uphill
+        return f, {}
+    t = _trainer(p)
+    t.lbfgs("L-BFGS", loss, iters=50, tol=1e-12, patience=2)
+    assert abs(float(p.detach()) - 3.0) < 1e-6
+    assert all(math.isfinite(v) for v in t.history["loss"])
+
+
+def test_lbfgs_stage_that_cannot_leave_nan_stops_with_the_last_good_state():
+    p = torch.ones((), dtype=torch.float64, requires_grad=True)
+    calls = [0]
+
+    def loss():
+        calls[0] += 1
+        return (p * math.nan if calls[0] > 1 else (p - 3.0) ** 2), {}
+    t = _trainer(p)
+    with pytest.raises(TrainingError, match="not finite") as e:
+        t.lbfgs("L-BFGS", loss, iters=25, tol=1e-12, patience=2)
+    assert e.value.last_good == {"p": 1.0}
+    assert float(p.detach()) == 1.0
