@@ -18,16 +18,18 @@ layer, instead of the ``q`` nested backward passes per output of autograd.
 Derivatives of order ``k`` are ``k! * y_k``.
 
 The pass is one :class:`torch.autograd.Function` (:class:`_TaylorMLP`): the
-forward writes every series into preallocated buffers, and the backward is the
-adjoint of the recurrences written out by hand (reverse sweep over ``k``,
-fused in-place multiply-adds), with one matrix product per linear layer for
-the weight gradient and one for the input gradient over all coefficients at
-once. Left to autograd, the same recurrence records a node per product and
-accumulates its gradients by separate additions and copies — that overhead,
-not the arithmetic, was most of the element-wise time. The result is
-differentiable once with respect to the network weights (what training
-needs); a second derivative through it raises torch's error for
-``once_differentiable`` functions.
+forward writes every series into preallocated buffers, and the backward is
+written by hand. For ``y(h) = tanh(x(h))`` a change of ``x_j`` changes ``y_k``
+by ``z_{k-j}`` times as much (``z`` the series of ``tanh'(x(h)) = 1 - y(h)^2``),
+so the grad of ``x_j`` is ``sum_{k>=j} gy_k z_{k-j}``: ``(q+1)(q+2)/2`` fused
+multiply-adds per layer, with no adjoint of the recurrence and no need to keep
+``x``. Each linear layer takes one matrix product for the weight gradient and
+one for the input gradient over all coefficients at once. Left to autograd,
+the same recurrence records a node per product and accumulates its gradients
+by separate additions and copies -- that overhead, not the arithmetic, was
+most of the element-wise time. The result is differentiable once with respect
+to the network weights (what training needs); a second derivative through it
+raises torch's error for ``once_differentiable`` functions.
 
 The first layer is special: its input series is ``x + h e_time``, so the
 pre-activation has ``x_1 = W[time_col]`` (the same for every point) and
