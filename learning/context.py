@@ -7,17 +7,21 @@ import torch
 
 from rpinn.elimination.errors import TrainingError
 
+from .memory import keep_freed_memory
+
 
 @contextlib.contextmanager
 def torch_context(config):
-    """Set the intra-op thread count (restored afterwards) and check the device.
+    """Set the intra-op thread count (restored afterwards), check the device, keep freed memory.
 
     Small MLPs on CPU are latency bound: with a busy second core, two intra-op
     threads were measured up to 77x slower than one, so the default is 1.
+    Freed buffers stay in the process (:func:`~.memory.keep_freed_memory`).
     """
     if str(config.device).startswith("cuda") and not torch.cuda.is_available():
         raise TrainingError("CUDA was requested but torch sees no GPU", where="option --device",
                             fix="use --device cpu, or install a CUDA build of torch")
+    keep_freed_memory()
     old = torch.get_num_threads()
     if config.threads:
         torch.set_num_threads(int(config.threads))

@@ -141,9 +141,10 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
     def joint(idx, wd, wc):
         jets, pred0 = jets_at(idx)
         ly = data_loss(pred0, idx, wd)
+        forms = loss_r.forms(jets)                                      # shared by the solve and the loss
         if use_varpro:
-            pars.values = loss_r.solve(jets, wc)
-        lr_ = loss_r.loss(jets, pars.current(), wc)
+            pars.values = loss_r.solve(jets, wc, forms)
+        lr_ = loss_r.loss(jets, pars.current(), wc, forms)
         loss = config.w_y * ly + config.w_r * lr_
         parts = {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
         lc = joins.loss(net, engine)

@@ -26,6 +26,7 @@ import torch
 from rpinn.elimination.ast import Arr, signal_orders
 
 from .compiler import compile_affine, compile_expr, parameter_degree, term_scale_fn
+from .polynomial import Polynomials, TooLarge
 
 
 class ArrLoss:
@@ -50,6 +51,11 @@ class ArrLoss:
         self.affine_fns = [compile_affine(a.expr, constants, allow_unknowns=allow_unknowns,
                                           where=f"arrs.{a.name}") for a in arrs] \
             if self.affine else None
+        try:    # the monomial basis: one matrix product per evaluation (the closures are the fallback)
+            self.poly = Polynomials([a.expr for a in arrs], constants, allow_unknowns=allow_unknowns,
+                                    wheres=[f"arrs.{a.name}" for a in arrs])
+        except TooLarge:
+            self.poly = None
         self.names = [p["name"] for p in parameters]
         self.guess = {p["name"]: float(p["guess"]) if p.get("guess") is not None else 1.0 for p in parameters}
         self.bounds = {}
@@ -81,13 +87,21 @@ class ArrLoss:
         k = math.sqrt(max(target, 1e-300) / len(self.fns))
         self.scales = [r / k if math.isfinite(r) and r > 0 else s for r, s in zip(rms, self.scales)]
 
-    def residuals(self, jets, params) -> list[torch.Tensor]:
+    def forms(self, jets):
+        """The relations' coefficient forms on these jets (monomial basis), to share between
+        :meth:`solve` and :meth:`loss` within one step; ``None`` without a basis."""
+        return self.poly.forms(jets) if self.poly is not None else None
+
+    def residuals(self, jets, params, forms=None) -> list[torch.Tensor]:
         """Scaled residual of every ARR, same shape as the jets' batch."""
+        if self.poly is not None:
+            F = forms if forms is not None else self.poly.forms(jets)
+            return [r / s for r, s in zip(self.poly.residuals(F, params), self.scales)]
         return [f(jets, params) / s for f, s in zip(self.fns, self.scales)]
 
-    def loss(self, jets, params, weights: torch.Tensor) -> torch.Tensor:
+    def loss(self, jets, params, weights: torch.Tensor, forms=None) -> torch.Tensor:
         """Weighted ``MSE_r`` (weights sum to 1 over the collocation points)."""
-        rs = self.residuals(jets, params)
+        rs = self.residuals(jets, params, forms)
         if self.residual == "square_of_sum":
             total = rs[0]
             for r in rs[1:]:
@@ -95,7 +109,7 @@ class ArrLoss:
             return (weights * total * total).sum()
         return sum((weights * r * r).sum() for r in rs)
 
-    def solve(self, jets, weights: torch.Tensor) -> dict[str, float]:
+    def solve(self, jets, weights: torch.Tensor, forms=None) -> dict[str, float]:
         """Variable projection: least-squares parameters for the current jets (needs ``affine``)."""
         if not self.used:
             return {n: self.guess[n] for n in self.names}
@@ -103,9 +117,12 @@ class ArrLoss:
             sw = torch.sqrt(weights).reshape(-1).double()
             cols = {n: [] for n in self.used}
             rhs = []
-            forms = [f(jets) for f in self.affine_fns]
+            if self.poly is not None:
+                affine = self.poly.affine((forms if forms is not None else self.poly.forms(jets)).detach())
+            else:
+                affine = [f(jets) for f in self.affine_fns]
             parts = []
-            for form, scale in zip(forms, self.scales):
+            for form, scale in zip(affine, self.scales):
                 c = torch.as_tensor(form.get(None, 0.0), dtype=torch.float64, device=weights.device
                                     ).expand_as(weights).reshape(-1)
                 a = {n: torch.as_tensor(form.get(n, 0.0), dtype=torch.float64, device=weights.device
@@ -122,14 +139,35 @@ class ArrLoss:
                     cols[n].append(a[n] * sw)
             A = torch.stack([torch.cat(cols[n]) for n in self.used], dim=1)
             b = torch.cat(rhs)
-            An, bn = A.cpu().numpy(), b.cpu().numpy()
-        if not (np.isfinite(An).all() and np.isfinite(bn).all()):
+            mu = _least_squares(A, b)
+        if mu is None:
             # non-finite jets (a diverged network): the loss is not finite either, and the trainer stops
             return {n: (math.nan if n in self.used else self.guess[n]) for n in self.names}
-        norms = np.maximum(np.sqrt((An * An).sum(0)), 1e-300)
-        mu = np.linalg.lstsq(An / norms, bn, rcond=None)[0] / norms
         out = {n: self.guess[n] for n in self.names}
-        for n, m in zip(self.used, mu.tolist()):
+        for n, m in zip(self.used, mu):
             lo, hi = self.bounds[n]
             out[n] = min(max(m * abs(self.guess[n] or 1.0), lo), hi)
         return out
+
+
+def _least_squares(A: torch.Tensor, b: torch.Tensor):
+    """``argmin |A x - b|`` (columns scaled to unit norm) as a list, or ``None`` if ``A`` or ``b`` is not finite.
+
+    Few columns and many rows: the normal equations of the scaled columns, solved through their
+    eigendecomposition and refined once on the residual, cost a few small products. When they are ill-conditioned (condition number of
+    the scaled ``A`` above 1e6, where squaring it would cost accuracy) LAPACK's SVD-based least
+    squares on ``A`` itself decides instead.
+    """
+    if not (bool(torch.isfinite(A).all()) and bool(torch.isfinite(b).all())):
+        return None
+    norms = torch.sqrt((A * A).sum(0)).clamp_min(1e-300)
+    An = A / norms
+    G = An.T @ An
+    ev, V = torch.linalg.eigh(G)
+    if float(ev[0]) > 1e-12 * float(ev[-1]):
+        x = V @ ((V.T @ (An.T @ b)) / ev)
+        x = x + V @ ((V.T @ (An.T @ (b - An @ x))) / ev)     # one step of refinement on the residual
+    else:
+        An_np, b_np = An.cpu().numpy(), b.cpu().numpy()
+        x = torch.as_tensor(np.linalg.lstsq(An_np, b_np, rcond=None)[0])
+    return (x.cpu() / norms.cpu()).tolist()

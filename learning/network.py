@@ -58,8 +58,24 @@ class BatchedMLP(nn.Module):
         for i, (w, b) in enumerate(layers):
             x = torch.baddbmm(b, x, w)
             if i < len(layers) - 1:
-                x = torch.tanh(x)
+                x = _Tanh.apply(x)
         return x
+
+
+class _Tanh(torch.autograd.Function):
+    """``tanh`` as ``2 sigmoid(2x) - 1`` (several times faster than ``torch.tanh`` on CPU, within a few ulp;
+    the Taylor engine evaluates it the same way), backward ``g (1 - y^2)`` from the saved output."""
+
+    @staticmethod
+    def forward(ctx, x):
+        y = torch.sigmoid(x * 2.0).mul_(2.0).sub_(1.0)
+        ctx.save_for_backward(y)
+        return y
+
+    @staticmethod
+    def backward(ctx, g):
+        (y,) = ctx.saved_tensors
+        return g * (1.0 - y * y)
 
 
 class SignalSurrogate(nn.Module):

@@ -161,9 +161,10 @@ class _StatePinn:
     def joint(self, idx, wd, wc, frozen=()):
         jets = self.jets_at(idx, frozen)
         ly = self.data_loss(jets, idx, wd)
+        forms = self.lphys.forms(jets)                                  # shared by the solve and the loss
         if self.use_varpro:
-            self.pars.values = self.lphys.solve(jets, wc)
-        lr_ = self.lphys.loss(jets, self.pars.current(), wc) * self.balance
+            self.pars.values = self.lphys.solve(jets, wc, forms)
+        lr_ = self.lphys.loss(jets, self.pars.current(), wc, forms) * self.balance
         loss = self.config.w_y * ly + self.config.w_r * lr_
         parts = {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
         lc = self.joins.loss(self.nets, self.engine)

@@ -1,0 +1,227 @@
+"""ARRs in a monomial basis: every relation of a loss evaluated by one matrix product.
+
+An ARR of the bundle is a polynomial in the signal jets (and, in the model
+section, the unknowns) whose coefficients are polynomials in the parameters.
+Expanded once, every relation ``i`` reads
+
+.. math:: r_i = \\sum_{\\pi} \\pi(p)\\, F_{i\\pi}, \\qquad F_{i\\pi} = \\sum_m C_{(i,\\pi), m}\\, m(\\text{jets})
+
+with ``pi`` running over the parameter monomials of relation ``i`` (``1`` and
+``p_j`` for an affine relation) and ``m`` over the signal monomials. All the
+relations of a loss share one table of monomials, each built from another by
+one multiplication (``m = parent * leaf``), so a call costs one product per
+distinct monomial plus one matrix product ``C @ M`` -- instead of a tree of
+small tensor operations per relation, evaluated twice per step (once for the
+variable-projection solve, once for the loss) as the closure compiler
+(:mod:`.compiler`) does. The closures stay the reference (and the fallback
+when an expansion would exceed :data:`MAX_TERMS`).
+
+``num`` and ``const`` leaves are folded into the float coefficients.
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import Mapping
+
+import torch
+
+from rpinn.elimination.ast import Node, fold, validate_expr
+from rpinn.elimination.errors import FormatError
+
+from .compiler import _jet_getter
+
+MAX_TERMS = 20000
+"""Most terms an expanded relation may have; beyond it :class:`TooLarge` is raised (callers fall back)."""
+
+Mono = tuple          # sorted ((leaf, exponent), ...); a leaf is (name, d) or a parameter name
+Poly = dict           # {(parameter monomial, signal monomial): float}
+
+
+class TooLarge(Exception):
+    """The expansion of a relation exceeds :data:`MAX_TERMS` terms."""
+
+
+def _mono_mul(a: Mono, b: Mono) -> Mono:
+    if not a:
+        return b
+    if not b:
+        return a
+    d = dict(a)
+    for k, e in b:
+        d[k] = d.get(k, 0) + e
+    return tuple(sorted(d.items()))
+
+
+def _poly_mul(x: Poly, y: Poly, limit: int) -> Poly:
+    out: Poly = {}
+    for (px, mx), cx in x.items():
+        for (py, my), cy in y.items():
+            k = (_mono_mul(px, py), _mono_mul(mx, my))
+            out[k] = out.get(k, 0.0) + cx * cy
+        if len(out) > limit:
+            raise TooLarge
+    return {k: v for k, v in out.items() if v != 0.0}
+
+
+def expand(node: Node, constants: Mapping[str, float], *, limit: int | None = None, where: str = "expr") -> Poly:
+    """The expression as ``{(parameter monomial, signal monomial): coefficient}``.
+
+    Raises
+    ------
+    FormatError
+        On a constant without a value.
+    TooLarge
+        When an intermediate or the final expansion exceeds ``limit`` terms (default :data:`MAX_TERMS`).
+    """
+    limit = MAX_TERMS if limit is None else limit
+    def const(name: str) -> Poly:
+        if name not in constants:
+            raise FormatError(f"constant {name!r} has no value", where=where,
+                              fix="add its value to the bundle's constants")
+        return {((), ()): float(constants[name])}
+
+    def leaf(name: str, d: int) -> Poly:
+        return {((), (((name, d), 1),)): 1.0}
+
+    def add(args) -> Poly:
+        out: Poly = {}
+        for a in args:
+            for k, v in a.items():
+                out[k] = out.get(k, 0.0) + v
+        if len(out) > limit:
+            raise TooLarge
+        return {k: v for k, v in out.items() if v != 0.0}
+
+    def mul(args) -> Poly:
+        out = args[0]
+        for a in args[1:]:
+            out = _poly_mul(out, a, limit)
+        return out
+
+    def pow_(base: Poly, n: int) -> Poly:
+        out: Poly = {((), ()): 1.0}
+        for _ in range(n):
+            out = _poly_mul(out, base, limit)
+        return out
+
+    return fold(node, num=lambda f: {((), ()): float(Fraction(f))}, sig=leaf, var=leaf,
+                par=lambda name: {(((name, 1),), ()): 1.0}, const=const, add=add, mul=mul, pow=pow_)
+
+
+class Polynomials:
+    """Several relations over one shared table of signal monomials.
+
+    Parameters
+    ----------
+    exprs : AST expressions (one per relation)
+    constants : values of the ``const`` leaves
+    allow_unknowns : accept ``var`` leaves (the model section)
+    wheres : location of each relation, named in errors (e.g. ``"arrs.ARR1"``)
+
+    Raises
+    ------
+    FormatError
+        As :func:`~rpinn.learning.compiler.compile_expr` does.
+    TooLarge
+        When a relation's expansion exceeds :data:`MAX_TERMS` terms.
+    """
+
+    def __init__(self, exprs: list[Node], constants: Mapping[str, float], *, allow_unknowns: bool = False,
+                 wheres: list[str] | None = None, limit: int | None = None):
+        wheres = wheres or [f"expr{i}" for i in range(len(exprs))]
+        polys = []
+        for e, w in zip(exprs, wheres):
+            try:
+                validate_expr(e, allow_unknowns=allow_unknowns)
+            except FormatError as exc:
+                exc.where = f"{w}.{exc.where}" if exc.where else w
+                exc.args = (exc.one_line(),)
+                raise
+            polys.append(expand(e, constants, limit=limit, where=w))
+        # rows: (relation, parameter monomial); columns: signal monomials, closed under "drop one factor"
+        self.rows = [(i, pm) for i, p in enumerate(polys) for pm in sorted({pm for pm, _ in p})]
+        row_of = {r: k for k, r in enumerate(self.rows)}
+        monos = {m for p in polys for _, m in p}
+        stack = list(monos)
+        while stack:
+            m = stack.pop()
+            parent = self._parent(m)
+            if m and parent not in monos:
+                monos.add(parent)
+                stack.append(parent)
+        self.monos = sorted(monos, key=lambda m: (sum(e for _, e in m), m))
+        col_of = {m: k for k, m in enumerate(self.monos)}
+        self.coef = [[0.0] * len(self.monos) for _ in self.rows]
+        for i, p in enumerate(polys):
+            for (pm, m), c in p.items():
+                self.coef[row_of[(i, pm)]][col_of[m]] += c
+        self.leaves = sorted({leaf for m in self.monos for leaf, _ in m})
+        where_of = {}
+        for p, w in zip(polys, wheres):
+            for _, m in p:
+                for leaf, _ in m:
+                    where_of.setdefault(leaf, w)
+        self._get = {leaf: _jet_getter("signal", where_of.get(leaf, wheres[0] if wheres else "expr"))(*leaf)
+                     for leaf in self.leaves}
+        self.n = len(exprs)
+        self._c = {}
+
+    @staticmethod
+    def _parent(m: Mono) -> Mono:
+        """``m`` with one factor of its last leaf removed (``m = parent * leaf``)."""
+        if not m:
+            return m
+        *head, (leaf, e) = m
+        return tuple(head) + (((leaf, e - 1),) if e > 1 else ())
+
+    def _matrix(self, like: torch.Tensor) -> torch.Tensor:
+        key = (like.dtype, like.device)
+        if key not in self._c:
+            self._c[key] = torch.tensor(self.coef, dtype=like.dtype, device=like.device)
+        return self._c[key]
+
+    def forms(self, jets) -> torch.Tensor:
+        """``F`` of shape ``(len(rows), *batch)``: the coefficient of every parameter monomial of every relation."""
+        vals = {leaf: self._get[leaf](jets, None) for leaf in self.leaves}
+        if vals:
+            like = next(iter(vals.values()))
+        else:                                          # constant relations: any jet gives the batch shape
+            like = next(iter(jets.values()))[0]
+        if not self.monos:                             # every relation is identically zero
+            return torch.zeros((len(self.rows), *like.shape), dtype=like.dtype, device=like.device)
+        table = {}
+        for m in self.monos:
+            if not m:
+                table[m] = torch.ones_like(like)
+            elif len(m) == 1 and m[0][1] == 1:
+                table[m] = vals[m[0][0]]
+            else:
+                table[m] = table[self._parent(m)] * vals[m[-1][0]]
+        M = torch.stack([table[m].expand_as(like) for m in self.monos]).reshape(len(self.monos), -1)
+        return (self._matrix(like) @ M).reshape(len(self.rows), *like.shape)
+
+    def residuals(self, F: torch.Tensor, params: Mapping[str, torch.Tensor]) -> list[torch.Tensor]:
+        """Every relation's value from its forms and the parameter values."""
+        out = [None] * self.n
+        for k, (i, pm) in enumerate(self.rows):
+            term = F[k]
+            for name, e in pm:
+                try:
+                    v = params[name]
+                except KeyError:
+                    raise FormatError(f"parameter {name!r} has no value", where=f"relation {i}",
+                                      fix="list it in the bundle's parameters") from None
+                term = term * (v ** e if e > 1 else v)
+            out[i] = term if out[i] is None else out[i] + term
+        zero = torch.zeros(F.shape[1:], dtype=F.dtype, device=F.device)
+        return [r if r is not None else zero for r in out]
+
+    def affine(self, F: torch.Tensor) -> list[dict]:
+        """Per relation ``{None: c, name: A_name}`` (``expr = c + sum A p``); needs degree <= 1 in the parameters."""
+        out = [dict() for _ in range(self.n)]
+        for k, (i, pm) in enumerate(self.rows):
+            if len(pm) > 1 or (pm and pm[0][1] > 1):
+                raise FormatError("relation is not affine in the parameters", where=f"relation {i}",
+                                  fix="use the gradient path (no variable projection)")
+            out[i][pm[0][0] if pm else None] = F[k]
+        return out
