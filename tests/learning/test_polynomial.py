@@ -42,11 +42,11 @@ def test_affine_forms_recombine_exactly(expr, seed):
     jets, params = random_point(rng)
     poly = Polynomials([expr], CONSTS)
     F = poly.forms(_torch(jets, params)[0])
-    if parameter_degree(expr) > 1:
-        with pytest.raises(FormatError, match="not affine"):
-            poly.affine(F)
+    try:
+        (form,) = poly.affine(F)
+    except FormatError as exc:     # only a relation of degree > 1 (0 * p^2 expands to an affine 0)
+        assert "not affine" in str(exc) and parameter_degree(expr) > 1
         return
-    (form,) = poly.affine(F)
     total = form.get(None, 0.0) + sum(form.get(p, 0.0) * params[p] for p in PARS)
     want = np.broadcast_to(numpy_eval(expr, jets, params), (7,))
     np.testing.assert_allclose(np.broadcast_to(np.asarray(total, dtype=float), (7,)), want, rtol=1e-10,

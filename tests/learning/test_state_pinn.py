@@ -92,7 +92,9 @@ def test_state_pinn_recovers_parameters_behind_unmeasured_unknowns():
 
 
 def test_state_pinn_exact_data_recovers_drive_parameters_closely():
-    r = fit(drive_bundle(), drive_data(), FitConfig(**SMALL))
+    # 600 joint L-BFGS iterations: after 300 the error still depends on rounding-level details of the
+    # path (0.01-0.36 % on a, measured); 450 and 600 both give 0.11 %
+    r = fit(drive_bundle(), drive_data(), FitConfig(**{**SMALL, "lbfgs_iters": 600}))
     assert abs(r.estimates["a"] - DRIVE_A) / DRIVE_A < 3e-3
     assert abs(r.estimates["b"] - DRIVE_B) / DRIVE_B < 3e-3
 
