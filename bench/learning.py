@@ -34,8 +34,10 @@ def best_of(fn, n=3):
 
 def bench_derivatives(quick):
     from rpinn.learning.derivatives import AutogradEngine, TaylorEngine
+    from rpinn.learning.memory import keep_freed_memory
     from rpinn.learning.network import PAPER_HIDDEN, BatchedMLP
     torch.set_num_threads(1)
+    keep_freed_memory()             # as every fit does (torch_context); it speeds both engines
     n = 2000 if quick else 10000
     g = torch.Generator().manual_seed(0)
     rows = []

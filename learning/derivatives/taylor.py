@@ -126,10 +126,27 @@ def tanh_series(x: list) -> list[torch.Tensor]:
     return list(Y[0].unbind(0))
 
 
+THIN = 4
+"""Output widths up to this (with inputs at least 4x wider) are computed one column at a time: a batched
+matrix-vector product per column is about 2x faster than MKL's batched product on such thin shapes."""
+
+
+def _thin(a: int, n: int) -> bool:
+    return n <= THIN and 4 * n <= a
+
+
 def _linear(Y, w, b=None):
     """``Y (S, K, M, a) @ w (S, a, n)`` for every coefficient (one batched product); ``b`` added to coefficient 0."""
     S, K, M, a = Y.shape
-    H = torch.bmm(Y.view(S, K * M, a), w).view(S, K, M, -1)
+    n = w.shape[-1]
+    Yf = Y.view(S, K * M, a)
+    if _thin(a, n):
+        H = torch.empty((S, K * M, n), dtype=Y.dtype, device=Y.device)
+        for j in range(n):
+            torch.bmm(Yf, w[:, :, j:j + 1], out=H[:, :, j:j + 1])
+        H = H.view(S, K, M, n)
+    else:
+        H = torch.bmm(Yf, w).view(S, K, M, n)
     if b is not None:
         H[:, 0] += b
     return H
@@ -140,7 +157,10 @@ def _linear_backward(G, Y, w, gw, gb):
     S, K, M, n = G.shape
     a = Y.shape[-1]
     Gf = G.reshape(S, K * M, n)
-    gw.baddbmm_(Y.view(S, K * M, a).transpose(1, 2), Gf)
+    if 4 * n <= a:       # thin outputs: (G^T Y)^T is several times faster than Y^T G on these shapes
+        gw.add_(torch.bmm(Gf.transpose(1, 2), Y.view(S, K * M, a)).transpose(1, 2))
+    else:
+        gw.baddbmm_(Y.view(S, K * M, a).transpose(1, 2), Gf)
     gb += G[:, 0].sum(1, keepdim=True)
     # a wide product is padded to a multiple of 16 columns (zero weights): MKL is ~1.5x faster on such widths
     # (the paper's 188 units: 3.8 ms instead of 5.9 ms per block); the pad is sliced off as a view

@@ -159,3 +159,16 @@ def test_taylor_gradients_match_autograd_on_a_wide_padded_layer():
     x = torch.rand(1, 40, 2, dtype=torch.float64, generator=g)
     grads = _weight_grads(net, x, 1, 3)
     assert torch.allclose(grads[0], grads[1], rtol=0, atol=1e-10 * float(grads[1].abs().max()))
+
+
+@pytest.mark.parametrize("n_out", [1, 2, 4])
+def test_taylor_gradients_match_autograd_on_thin_output_layers(n_out):
+    # the fit's default network: 24 -> n_out takes the column-by-column product and the transposed weight grad
+    from rpinn.learning.derivatives.taylor import _thin
+    assert _thin(24, n_out)
+    g = torch.Generator().manual_seed(30 + n_out)
+    net = BatchedMLP(2, (24, 24), n_out, 3, generator=g)
+    x = torch.rand(3, 30, 2, dtype=torch.float64, generator=g)
+    w = torch.rand(4, 3, 30, n_out, dtype=torch.float64, generator=g)
+    grads = _weight_grads(net, x, 1, 3, w)
+    assert torch.allclose(grads[0], grads[1], rtol=0, atol=1e-10 * float(grads[1].abs().max()))
