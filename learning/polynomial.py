@@ -183,22 +183,20 @@ class Polynomials:
     def forms(self, jets) -> torch.Tensor:
         """``F`` of shape ``(len(rows), *batch)``: the coefficient of every parameter monomial of every relation."""
         vals = {leaf: self._get[leaf](jets, None) for leaf in self.leaves}
-        if vals:
-            like = next(iter(vals.values()))
-        else:                                          # constant relations: any jet gives the batch shape
-            like = next(iter(jets.values()))[0]
+        ref = next(iter(vals.values())) if vals else next(iter(jets.values()))[0]
+        shape = torch.broadcast_shapes(*(v.shape for v in vals.values())) if vals else ref.shape
         if not self.monos:                             # every relation is identically zero
-            return torch.zeros((len(self.rows), *like.shape), dtype=like.dtype, device=like.device)
+            return torch.zeros((len(self.rows), *shape), dtype=ref.dtype, device=ref.device)
         table = {}
         for m in self.monos:
             if not m:
-                table[m] = torch.ones_like(like)
+                table[m] = torch.ones(shape, dtype=ref.dtype, device=ref.device)
             elif len(m) == 1 and m[0][1] == 1:
                 table[m] = vals[m[0][0]]
             else:
                 table[m] = table[self._parent(m)] * vals[m[-1][0]]
-        M = torch.stack([table[m].expand_as(like) for m in self.monos]).reshape(len(self.monos), -1)
-        return (self._matrix(like) @ M).reshape(len(self.rows), *like.shape)
+        M = torch.stack([table[m].expand(shape) for m in self.monos]).reshape(len(self.monos), -1)
+        return (self._matrix(ref) @ M).reshape(len(self.rows), *shape)
 
     def residuals(self, F: torch.Tensor, params: Mapping[str, torch.Tensor]) -> list[torch.Tensor]:
         """Every relation's value from its forms and the parameter values."""

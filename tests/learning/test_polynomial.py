@@ -102,3 +102,16 @@ def test_errors_name_the_relation():
     assert "arrs.R8" in str(e.value)
     with pytest.raises(FormatError, match="unknown variable"):
         Polynomials([A.var("x", 0)], CONSTS)
+
+
+def test_leaves_of_different_batch_shapes_broadcast_like_the_closures():
+    from rpinn.learning.compiler import compile_expr
+    expr = A.add(A.mul(A.par("p"), A.sig("y1", 1), A.sig("u", 0)), A.mul(A.num(2), A.sig("u", 0)), A.num(1))
+    g = torch.Generator().manual_seed(4)
+    jets = {"y1": torch.rand(2, 3, 5, dtype=torch.float64, generator=g),     # (K+1, S, B)
+            "u": torch.rand(1, 1, 5, dtype=torch.float64, generator=g)}      # one row shared by the segments
+    p = {"p": torch.tensor(1.5, dtype=torch.float64)}
+    poly = Polynomials([expr], CONSTS)
+    (got,) = poly.residuals(poly.forms(jets), p)
+    want = compile_expr(expr, CONSTS)(jets, p)
+    assert got.shape == (3, 5) and torch.allclose(got, want, rtol=1e-14)
