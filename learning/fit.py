@@ -209,6 +209,7 @@ def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay,
     cfg = config.to_dict()
     cfg.update({"arrs": [a.name for a in arrs], "arr_scales": dict(zip([a.name for a in arrs], loss_r.scales)),
                 "variable_projection": bool(config.varpro and loss_r.affine), "segments_used": lay.S,
+                "arr_evaluation": "monomial basis" if loss_r.poly is not None else "closures",
                 "jump_times": list(lay.series.jumps), "warnings": list(warnings), "system": bundle.system,
                 "stopped": trainer.stopped})
     return FitResult(method="rpinn", estimates=estimates,

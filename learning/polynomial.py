@@ -14,7 +14,7 @@ distinct monomial plus one matrix product ``C @ M`` -- instead of a tree of
 small tensor operations per relation, evaluated twice per step (once for the
 variable-projection solve, once for the loss) as the closure compiler
 (:mod:`.compiler`) does. The closures stay the reference (and the fallback
-when an expansion would exceed :data:`MAX_TERMS`).
+when an expansion would exceed :data:`MAX_TERMS` terms or :data:`MAX_WORK` products).
 
 ``num`` and ``const`` leaves are folded into the float coefficients.
 """
@@ -32,6 +32,9 @@ from .compiler import _jet_getter
 
 MAX_TERMS = 20000
 """Most terms an expanded relation may have; beyond it :class:`TooLarge` is raised (callers fall back)."""
+
+MAX_WORK = 2_000_000
+"""Most term-by-term products one expansion may take (a few seconds of Python); beyond, :class:`TooLarge`."""
 
 Mono = tuple          # sorted ((leaf, exponent), ...); a leaf is (name, d) or a parameter name
 Poly = dict           # {(parameter monomial, signal monomial): float}
@@ -52,7 +55,10 @@ def _mono_mul(a: Mono, b: Mono) -> Mono:
     return tuple(sorted(d.items()))
 
 
-def _poly_mul(x: Poly, y: Poly, limit: int) -> Poly:
+def _poly_mul(x: Poly, y: Poly, limit: int, work: list) -> Poly:
+    work[0] -= len(x) * len(y)
+    if work[0] < 0:
+        raise TooLarge
     out: Poly = {}
     for (px, mx), cx in x.items():
         for (py, my), cy in y.items():
@@ -71,9 +77,11 @@ def expand(node: Node, constants: Mapping[str, float], *, limit: int | None = No
     FormatError
         On a constant without a value.
     TooLarge
-        When an intermediate or the final expansion exceeds ``limit`` terms (default :data:`MAX_TERMS`).
+        When an intermediate or the final expansion exceeds ``limit`` terms (default :data:`MAX_TERMS`),
+        or the products of terms exceed :data:`MAX_WORK`.
     """
     limit = MAX_TERMS if limit is None else limit
+    work = [MAX_WORK]
     def const(name: str) -> Poly:
         if name not in constants:
             raise FormatError(f"constant {name!r} has no value", where=where,
@@ -95,13 +103,13 @@ def expand(node: Node, constants: Mapping[str, float], *, limit: int | None = No
     def mul(args) -> Poly:
         out = args[0]
         for a in args[1:]:
-            out = _poly_mul(out, a, limit)
+            out = _poly_mul(out, a, limit, work)
         return out
 
     def pow_(base: Poly, n: int) -> Poly:
         out: Poly = {((), ()): 1.0}
         for _ in range(n):
-            out = _poly_mul(out, base, limit)
+            out = _poly_mul(out, base, limit, work)
         return out
 
     return fold(node, num=lambda f: {((), ()): float(Fraction(f))}, sig=leaf, var=leaf,

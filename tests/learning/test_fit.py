@@ -23,6 +23,7 @@ def test_rpinn_recovers_lag_parameters(bundle, data):
     assert abs(r.estimates["b"] - TRUE_B) / TRUE_B < 1e-2
     assert r.config["segments_used"] == 2                      # split at the input jump
     assert r.config["variable_projection"] is True
+    assert r.config["arr_evaluation"] == "monomial basis"
     d = r.to_dict()
     assert set(d) == {"parameters", "seconds", "epochs", "history", "config"}
     assert d["parameters"]["a"]["true"] == TRUE_A
@@ -30,6 +31,18 @@ def test_rpinn_recovers_lag_parameters(bundle, data):
     assert len(d["history"]["loss"]) == d["epochs"] == r.epochs
     json.loads(r.to_json())
     np.testing.assert_allclose(r.fitted["y"], data.outputs["y"], atol=2e-3)
+
+
+def test_closure_fallback_fits_the_same(bundle, data, monkeypatch):
+    # an ARR past the expansion budget is evaluated by the closures: same fit, to rounding-level path noise
+    import rpinn.learning.polynomial as P
+    cfg = FitConfig(**{**SMALL, "warmup_lbfgs": 25, "lbfgs_iters": 25})
+    fast = fit(bundle, data, cfg)
+    monkeypatch.setattr(P, "MAX_TERMS", 1)
+    slow = fit(bundle, data, cfg)
+    assert slow.config["arr_evaluation"] == "closures"
+    for n in ("a", "b"):
+        assert math.isclose(slow.estimates[n], fast.estimates[n], rel_tol=1e-6)
 
 
 def test_gradient_path_without_variable_projection(bundle, data):

@@ -72,6 +72,17 @@ def test_expansion_budget():
         expand(big, CONSTS, limit=100)
 
 
+def test_expansion_work_budget(monkeypatch):
+    # a product of two sums: 9 x 9 term products; with a budget of 50 it is refused before the work is done
+    import rpinn.learning.polynomial as P
+    s9 = A.add(*[A.sig(s, d) for s in SIGS for d in range(3)])
+    prod = A.mul(s9, A.add(s9, A.num(1)))
+    assert len(expand(prod, CONSTS)) == 45 + 9
+    monkeypatch.setattr(P, "MAX_WORK", 50)
+    with pytest.raises(TooLarge):
+        expand(prod, CONSTS)
+
+
 def test_loss_falls_back_to_the_closures_beyond_the_budget(monkeypatch):
     import rpinn.learning.polynomial as P
     from rpinn.elimination.ast import Arr
