@@ -59,6 +59,16 @@ def _jet_getter(kind: str, where: str):
     return get
 
 
+def validate_at(node: Node, allow_unknowns: bool, where: str) -> None:
+    """:func:`~rpinn.elimination.ast.validate_expr`, its error located under ``where`` (e.g. ``"arrs.ARR1"``)."""
+    try:
+        validate_expr(node, allow_unknowns=allow_unknowns)
+    except FormatError as exc:
+        exc.where = f"{where}.{exc.where}" if exc.where else where
+        exc.args = (exc.one_line(),)
+        raise
+
+
 def compile_expr(node: Node, constants: Mapping[str, float], *, allow_unknowns: bool = False,
                  where: str = "expr") -> Compiled:
     """Compile one AST node into ``f(jets, params) -> tensor``.
@@ -79,12 +89,7 @@ def compile_expr(node: Node, constants: Mapping[str, float], *, allow_unknowns: 
     FormatError
         On an unknown node (naming it) or a constant without a value.
     """
-    try:
-        validate_expr(node, allow_unknowns=allow_unknowns)
-    except FormatError as exc:
-        exc.where = f"{where}.{exc.where}" if exc.where else where
-        exc.args = (exc.one_line(),)
-        raise
+    validate_at(node, allow_unknowns, where)
 
     def num(f: Fraction):
         value = float(f)

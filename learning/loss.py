@@ -154,9 +154,9 @@ def _least_squares(A: torch.Tensor, b: torch.Tensor):
     """``argmin |A x - b|`` (columns scaled to unit norm) as a list, or ``None`` if ``A`` or ``b`` is not finite.
 
     Few columns and many rows: the normal equations of the scaled columns, solved through their
-    eigendecomposition and refined once on the residual, cost a few small products. When they are ill-conditioned (condition number of
-    the scaled ``A`` above 1e6, where squaring it would cost accuracy) LAPACK's SVD-based least
-    squares on ``A`` itself decides instead.
+    eigendecomposition and refined once on the residual, cost a few small products. When they are
+    ill-conditioned (condition number of the scaled ``A`` above 1e6, where squaring it would cost
+    accuracy) LAPACK's SVD-based least squares on ``A`` itself decides instead.
     """
     if not (bool(torch.isfinite(A).all()) and bool(torch.isfinite(b).all())):
         return None

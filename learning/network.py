@@ -17,6 +17,8 @@ from typing import Sequence
 import torch
 from torch import nn
 
+from .derivatives.taylor import _tanh
+
 PAPER_HIDDEN = (188, 144, 64, 32, 16, 8, 4, 2)
 """The seed paper's architecture (Sec. IV): 8 tanh hidden layers."""
 
@@ -68,7 +70,8 @@ class _Tanh(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, x):
-        y = torch.sigmoid(x * 2.0).mul_(2.0).sub_(1.0)
+        y = torch.empty_like(x)
+        _tanh(x, y)
         ctx.save_for_backward(y)
         return y
 

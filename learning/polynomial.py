@@ -25,10 +25,10 @@ from typing import Mapping
 
 import torch
 
-from rpinn.elimination.ast import Node, fold, validate_expr
+from rpinn.elimination.ast import Node, fold
 from rpinn.elimination.errors import FormatError
 
-from .compiler import _jet_getter
+from .compiler import _jet_getter, validate_at
 
 MAX_TERMS = 20000
 """Most terms an expanded relation may have; beyond it :class:`TooLarge` is raised (callers fall back)."""
@@ -139,12 +139,7 @@ class Polynomials:
         wheres = wheres or [f"expr{i}" for i in range(len(exprs))]
         polys = []
         for e, w in zip(exprs, wheres):
-            try:
-                validate_expr(e, allow_unknowns=allow_unknowns)
-            except FormatError as exc:
-                exc.where = f"{w}.{exc.where}" if exc.where else w
-                exc.args = (exc.one_line(),)
-                raise
+            validate_at(e, allow_unknowns, w)
             polys.append(expand(e, constants, limit=limit, where=w))
         # rows: (relation, parameter monomial); columns: signal monomials, closed under "drop one factor"
         self.rows = [(i, pm) for i, p in enumerate(polys) for pm in sorted({pm for pm, _ in p})]
