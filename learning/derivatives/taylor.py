@@ -127,8 +127,8 @@ def tanh_series(x: list) -> list[torch.Tensor]:
 
 
 THIN = 4
-"""Output widths up to this (with inputs at least 4x wider) are computed one column at a time: a batched
-matrix-vector product per column is about 2x faster than MKL's batched product on such thin shapes."""
+"""Output widths up to this (with inputs at least 4x wider) are computed one column at a time, and their
+weight gradient as ``(G^T Y)^T``: about 2x and 4x faster than MKL's batched products on such thin shapes."""
 
 
 def _thin(a: int, n: int) -> bool:
@@ -157,7 +157,7 @@ def _linear_backward(G, Y, w, gw, gb):
     S, K, M, n = G.shape
     a = Y.shape[-1]
     Gf = G.reshape(S, K * M, n)
-    if 4 * n <= a:       # thin outputs: (G^T Y)^T is several times faster than Y^T G on these shapes
+    if _thin(a, n):      # thin outputs: (G^T Y)^T is several times faster than Y^T G on these shapes
         gw.add_(torch.bmm(Gf.transpose(1, 2), Y.view(S, K * M, a)).transpose(1, 2))
     else:
         gw.baddbmm_(Y.view(S, K * M, a).transpose(1, 2), Gf)
