@@ -67,7 +67,7 @@ def friction_inputs():
         from rpinn.elimination.derive import derive
         bundle = derive(model)
     except ImportError:
-        from rpinn.elimination.ast import ArrBundle
+        from rpinn.elimination.arr import ArrBundle
         bundle = ArrBundle.from_json(open(sys.argv[sys.argv.index("--bundle") + 1]).read())
     return model, bundle
 
@@ -88,7 +88,7 @@ def output_error(model, data, seed):
     """Classical reference: least squares on simulated outputs, parameters in log scale."""
     from scipy.optimize import least_squares
 
-    from rpinn.elimination.errors import RpinnError
+    from rpinn.elimination.arr import RpinnError
     from rpinn.elimination.simulation import simulate
     names = list(model.parameters)
     guess = np.array([model.parameters[n].guess for n in names])

@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.ast import ArrBundle
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import ArrBundle
 from rpinn.elimination.fdi import kernels as K
 from rpinn.elimination.fdi.differentiators import SavitzkyGolay, SmoothingSpline
 from rpinn.elimination.fdi.residuals import ResidualGenerator

@@ -25,7 +25,7 @@ def derive(system, method, msos, whole_model, fmt, output, budget_seconds, check
     from rpinn.cli.common import load_system, write_output
     from rpinn.elimination.derive import derive as run
     from rpinn.elimination.methods import Budget
-    from rpinn.elimination.render import render
+    from rpinn.elimination.arr import render
 
     model = load_system(system)
     bundle = run(model, method, mso=list(msos) or None, whole_model=whole_model,

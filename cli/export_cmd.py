@@ -6,7 +6,7 @@ from pathlib import Path
 import click
 
 from rpinn.cli.residuals_cmd import fdi_options, load, make_generator, rule_kwargs
-from rpinn.elimination.errors import DataError
+from rpinn.elimination.arr import DataError
 
 
 @click.command()

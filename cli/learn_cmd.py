@@ -10,12 +10,12 @@ import sys
 
 import click
 
-from rpinn.elimination.errors import DataError, RpinnError, TrainingError
+from rpinn.elimination.arr import DataError, RpinnError, TrainingError
 
 
 def _bundle_and_data(system: str, data_path: str | None, seed: int, method: str):
     if system.endswith(".json"):
-        from rpinn.elimination.ast import ArrBundle
+        from rpinn.elimination.arr import ArrBundle
         try:
             with open(system) as fh:
                 bundle = ArrBundle.from_json(fh.read(), file=system)
@@ -33,7 +33,7 @@ def _bundle_and_data(system: str, data_path: str | None, seed: int, method: str)
         bundle = derive(model)
         inputs, outputs, name = list(model.inputs), list(model.outputs), model.name
     if data_path is not None:
-        from rpinn.elimination.data import load_data
+        from rpinn.elimination.arr import load_data
         data = load_data(data_path, inputs=inputs, outputs=outputs, system=name)
     else:
         from rpinn.elimination.simulation import simulate

@@ -13,7 +13,7 @@ import sys
 
 import click
 
-from rpinn.elimination.errors import RpinnError
+from rpinn.elimination.arr import RpinnError
 
 # command name -> (module, attribute, one-line help)
 COMMANDS = {

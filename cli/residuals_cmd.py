@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from rpinn.elimination.errors import DataError, FormatError
+from rpinn.elimination.arr import DataError, FormatError
 
 #: Fraction of the record used as the fault-free window when no --calibrate file is given.
 DEFAULT_FAULT_FREE_FRACTION = 0.25
@@ -34,7 +34,7 @@ def parse_params(pairs, params_path) -> dict[str, float]:
 
 def get_bundle(model, bundle_path: str | None, method: str | None):
     """The ARR bundle: read from ``--bundle`` or derived from the model."""
-    from rpinn.elimination.ast import ArrBundle
+    from rpinn.elimination.arr import ArrBundle
     if bundle_path:
         try:
             text = Path(bundle_path).read_text()
@@ -69,7 +69,7 @@ def make_generator(model, *, bundle_path, method, arrs, param, params_path, diff
 
 
 def load(model, path):
-    from rpinn.elimination.data import load_data
+    from rpinn.elimination.arr import load_data
     return load_data(path, inputs=list(model.inputs), outputs=list(model.outputs), system=model.name)
 
 

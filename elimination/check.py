@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .errors import EliminationError
+from .arr import EliminationError
 from .jets import constant, jet, jets_in, prolong
 from .model import Model
 
@@ -249,7 +249,7 @@ def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> 
 
 def expr_of(node: dict) -> sp.Expr:
     """sympy expression of an AST node (``sig``/``var`` leaves become jet symbols)."""
-    from .ast import fold
+    from .arr import fold
 
     return fold(node, num=lambda f: sp.Rational(f.numerator, f.denominator), sig=jet, var=jet,
                 par=constant, const=constant, add=lambda a: sp.Add(*a), mul=lambda a: sp.Mul(*a),

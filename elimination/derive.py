@@ -12,8 +12,8 @@ from typing import Sequence
 
 import sympy as sp
 
-from . import ast as A
-from .errors import EliminationError, StructuralError
+from . import arr as A
+from .arr import EliminationError, StructuralError
 from .methods import REGISTRY, Budget, EliminationMethod, EliminationProblem
 from .methods._system import relation_size
 from .model import Model

@@ -22,7 +22,7 @@ from typing import Callable
 
 import sympy as sp
 
-from .errors import ModelError
+from .arr import ModelError
 from .jets import constant, jet
 
 _TOKEN = re.compile(r"""

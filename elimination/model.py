@@ -16,7 +16,7 @@ from typing import Any
 import sympy as sp
 import yaml
 
-from .errors import ModelError
+from .arr import ModelError
 from .expressions import Scope, clear_denominators, parse_equation, parse_expression
 from .jets import constant, jet, jets_in
 

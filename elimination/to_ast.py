@@ -5,9 +5,9 @@ from fractions import Fraction
 
 import sympy as sp
 
-from . import ast as A
+from . import arr as A
 from .canonical import ordered_symbols
-from .errors import EliminationError
+from .arr import EliminationError
 from .jets import split
 from .model import Model
 
@@ -53,8 +53,12 @@ def to_node(expr: sp.Expr, model: Model) -> A.Node:
 
 def model_section(model: Model) -> dict:
     """The model's equations as AST (for backends that need them, e.g. the state PINN)."""
-    return {
+    from .structural.continuity import continuous_orders
+    section = {
         "states": list(model.states), "algebraic": list(model.algebraic),
         "equations": [{"name": e.name, "kind": e.kind, "faults": list(e.faults), "expr": to_node(e.residual, model)}
                       for e in model.equations],
     }
+    roles = {**{u: "input" for u in model.inputs}, **{y: "output" for y in model.outputs}}
+    section["continuity"] = continuous_orders(section, roles)
+    return section

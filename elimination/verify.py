@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .errors import EliminationError, ModelError
+from .arr import EliminationError, ModelError
 from .jets import constant, jet, jets_in
 from .methods.base import Budget, EliminationProblem
 from .model import Model

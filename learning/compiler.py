@@ -1,7 +1,7 @@
 """ARR bundle AST -> torch functions of signal jets (no sympy anywhere).
 
 Every expression of the bundle is compiled once through
-:func:`rpinn.elimination.ast.fold`, the generic evaluator that every backend
+:func:`rpinn.elimination.arr.fold`, the generic evaluator that every backend
 shares, into a tree of small Python closures. A compiled expression takes
 
 - ``jets``: mapping ``name -> tensor`` of shape ``(K+1, *batch)`` holding the
@@ -25,8 +25,8 @@ from typing import Callable, Mapping
 
 import torch
 
-from rpinn.elimination.ast import Node, fold, validate_expr
-from rpinn.elimination.errors import FormatError
+from rpinn.elimination.arr import Node, fold, validate_expr
+from rpinn.elimination.arr import FormatError
 
 Jets = Mapping[str, torch.Tensor]
 Params = Mapping[str, torch.Tensor]
@@ -60,7 +60,7 @@ def _jet_getter(kind: str, where: str):
 
 
 def validate_at(node: Node, allow_unknowns: bool, where: str) -> None:
-    """:func:`~rpinn.elimination.ast.validate_expr`, its error located under ``where`` (e.g. ``"arrs.ARR1"``)."""
+    """:func:`~rpinn.elimination.arr.validate_expr`, its error located under ``where`` (e.g. ``"arrs.ARR1"``)."""
     try:
         validate_expr(node, allow_unknowns=allow_unknowns)
     except FormatError as exc:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
 
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import TrainingError
 
 from .network import DEFAULT_HIDDEN, PAPER_HIDDEN
 
@@ -35,7 +35,7 @@ class FitConfig:
         selected ARR is affine in them) instead of by gradient steps
     continuity : join neighbouring segments' networks where the signals are continuous:
         ``"structural"`` (values and every derivative up to the ARRs' order that the model's structure
-        keeps continuous across an input jump, :mod:`~rpinn.learning.continuity`), ``"values"``
+        keeps continuous across an input jump, :mod:`~rpinn.elimination.structural.continuity`), ``"values"``
         (values only) or ``"none"`` (default: independent segments). The state PINN joins its
         states' values for either of the first two (``docs/learning.md`` has the measurements)
     w_c : weight of the continuity term

@@ -5,7 +5,7 @@ import contextlib
 
 import torch
 
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import TrainingError
 
 from .memory import keep_freed_memory
 

@@ -21,12 +21,11 @@ import time
 
 import torch
 
-from rpinn.elimination.ast import ArrBundle
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import ArrBundle
+from rpinn.elimination.arr import TrainingError
 
 from .config import FitConfig
 from .context import generator, torch_context
-from .continuity import continuous_orders
 from .derivatives import get_engine
 from .joins import Joins
 from .layout import Layout
@@ -196,7 +195,7 @@ def _join_counts(bundle, roles, config, order):
     """Derivatives to match across segment boundaries, per fitted signal (``config.continuity``)."""
     if config.continuity == "none" or not bundle.model:
         return {}
-    counts = continuous_orders(bundle.model, roles)
+    counts = bundle.model.get("continuity") or {}     # written by the elimination side (structural count)
     cap = 1 if config.continuity == "values" else order + 1     # never beyond the orders the ARRs use
     return {n: min(c, cap) for n, c in counts.items()}
 

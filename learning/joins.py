@@ -2,7 +2,7 @@
 
 One network per segment (:mod:`rpinn.learning.network`) lets every segment
 start afresh, but across an input jump the states do not jump: the measured
-outputs and as many of their derivatives as :func:`~rpinn.learning.continuity.continuous_orders`
+outputs and as many of their derivatives as :func:`~rpinn.elimination.structural.continuity.continuous_orders`
 counts are continuous. :class:`Joins` adds the mismatch of those derivatives
 between the end of segment ``s`` and the start of segment ``s+1`` (both
 networks evaluated at the midpoint between the last sample before the jump and

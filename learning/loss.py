@@ -23,7 +23,7 @@ import math
 import numpy as np
 import torch
 
-from rpinn.elimination.ast import Arr, signal_orders
+from rpinn.elimination.arr import Arr, signal_orders
 
 from .compiler import compile_affine, compile_expr, parameter_degree, term_scale_fn
 from .polynomial import Polynomials, TooLarge
@@ -34,7 +34,7 @@ class ArrLoss:
 
     Parameters
     ----------
-    arrs : selected :class:`~rpinn.elimination.ast.Arr`
+    arrs : selected :class:`~rpinn.elimination.arr.Arr`
     constants : bundle constants
     parameters : bundle parameter entries ``{name, guess, bounds, ...}``
     residual : ``"sum_of_squares"`` or ``"square_of_sum"``

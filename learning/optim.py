@@ -14,7 +14,7 @@ from typing import Callable
 
 import torch
 
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import TrainingError
 
 DIVERGE = 1e6
 

@@ -25,8 +25,8 @@ from typing import Mapping
 
 import torch
 
-from rpinn.elimination.ast import Node, fold
-from rpinn.elimination.errors import FormatError
+from rpinn.elimination.arr import Node, fold
+from rpinn.elimination.arr import FormatError
 
 from .compiler import _jet_getter, validate_at
 

@@ -10,8 +10,8 @@ involves cannot be learned: it is reported in the warnings and kept at its guess
 """
 from __future__ import annotations
 
-from rpinn.elimination.ast import Arr, ArrBundle, names_of, signal_orders
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import Arr, ArrBundle, names_of, signal_orders
+from rpinn.elimination.arr import TrainingError
 
 from .compiler import parameter_degree
 

@@ -2,7 +2,7 @@
 
 Accepts any object with ``t``, ``inputs`` and ``outputs`` (mappings of name to
 array) and optionally ``jump_times`` (mapping input -> list of times) and
-``path`` — a :class:`rpinn.elimination.data.DataSet` or a simulation result.
+``path`` — a :class:`rpinn.elimination.arr.DataSet` or a simulation result.
 
 Segments: the seed paper's input is a step signal. Its derivative does not
 exist at a jump and the outputs' higher derivatives jump there too, so no
@@ -11,7 +11,7 @@ jump — and at every jump of a measured output, such as a sensor on an unknown
 piecewise-constant inflow — and fit one network per segment
 (:mod:`rpinn.learning.network`); ARR residuals are then collocated only where
 every derivative exists. Jump times come from the data set; if it has none
-they are detected with :func:`rpinn.elimination.data.detect_jumps` (a change
+they are detected with :func:`rpinn.elimination.arr.detect_jumps` (a change
 larger than 8 robust standard deviations of the sample-to-sample changes).
 """
 from __future__ import annotations
@@ -21,8 +21,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from rpinn.elimination.data import detect_jumps
-from rpinn.elimination.errors import DataError
+from rpinn.elimination.arr import detect_jumps
+from rpinn.elimination.arr import DataError
 
 MIN_SEGMENT_POINTS = 16
 
@@ -70,7 +70,7 @@ def _segment_jumps(t, signals, roles, given) -> list[float]:
     """Segment boundaries: every jump of an input, and every jump of a measured output.
 
     Input jumps come from the data set's ``jump_times`` when it has them, else from
-    :func:`~rpinn.elimination.data.detect_jumps`. A measured output can jump too (a sensor on an
+    :func:`~rpinn.elimination.arr.detect_jumps`. A measured output can jump too (a sensor on an
     unknown piecewise-constant signal, e.g. an unmeasured inflow with a flow meter): its jumps are
     detected the same way (or taken from ``jump_times``). An output jump closer than
     ``MIN_SEGMENT_POINTS`` samples to the record's ends or to a kept jump is dropped — a fast but
@@ -111,7 +111,7 @@ def from_data(data: Any, names: Iterable[str], *, roles: dict[str, str], segment
     path = str(path) if path is not None else None
     if not all(hasattr(data, a) for a in ("t", "inputs", "outputs")):
         raise DataError(f"{type(data).__name__} is not a data set (needs t, inputs, outputs)", file=path,
-                        fix="load it with rpinn.elimination.data.load_data or simulate the model")
+                        fix="load it with rpinn.elimination.arr.load_data or simulate the model")
     t = np.asarray(data.t, dtype=float)
     if t.ndim != 1:
         raise DataError("time column is not one-dimensional", file=path, where="column t", fix="one time per row")

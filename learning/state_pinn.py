@@ -40,8 +40,8 @@ import time
 
 import torch
 
-from rpinn.elimination.ast import names_of, signal_orders
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import names_of, signal_orders
+from rpinn.elimination.arr import TrainingError
 
 from .compiler import compile_expr
 from .context import generator, torch_context

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from rpinn.elimination.ast import Node, fold, names_of, signal_orders
+from rpinn.elimination.arr import Node, fold, names_of, signal_orders
 
 
 def degree_in(node: Node, name: str) -> int:

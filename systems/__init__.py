@@ -4,7 +4,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from rpinn.elimination.errors import ModelError
+from rpinn.elimination.arr import ModelError
 
 
 def bundled() -> dict[str, Path]:

@@ -1,5 +1,6 @@
-"""Package boundaries: learning/ never imports sympy; the AST module imports neither
-sympy nor torch; elimination/ never imports torch; FDI and the data loader need numpy only.
+"""Package boundaries: learning/ never imports sympy; the contract (elimination/arr/) imports
+neither sympy nor torch; elimination/ never imports torch; FDI needs numpy only; learning/ and
+elimination/fdi/ take nothing from rpinn.elimination but the contract package.
 
 Checked two ways: statically (no import statement of the forbidden package in the
 source tree) and dynamically (importing the module in a fresh interpreter leaves
@@ -42,12 +43,51 @@ def test_static_imports(folder, forbidden):
     assert not offenders, offenders
 
 
-@pytest.mark.parametrize("path", ["elimination/ast.py", "elimination/errors.py", "elimination/data.py"])
-def test_stdlib_or_numpy_only_modules(path):
-    p = ROOT / path
-    if not p.exists():
-        pytest.skip(f"{path} not present")
-    assert not imported_roots(p) & {"sympy", "torch"}
+def test_contract_is_stdlib_and_numpy_only():
+    allowed = set(sys.stdlib_module_names) | {"numpy", "__future__"}
+    offenders = []
+    for path in sorted((ROOT / "elimination" / "arr").rglob("*.py")):
+        bad = imported_roots(path) - allowed
+        if bad:
+            offenders.append(f"{path.relative_to(ROOT)} imports {sorted(bad)}")
+    assert not offenders, offenders
+
+
+def elimination_modules_imported(path: Path) -> set[str]:
+    """Absolute ``rpinn.elimination.X`` modules (and relative ones resolved) that ``path`` imports."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    rel = path.relative_to(ROOT).with_suffix("").parts
+    package = ["rpinn", *rel[:-1]]
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[:len(package) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            names = [mod] + [f"{mod}.{a.name}" for a in node.names if not node.module]
+        else:
+            continue
+        for n in names:
+            if n.startswith("rpinn.elimination."):
+                found.add(".".join(n.split(".")[:3]))
+    return found
+
+
+@pytest.mark.parametrize("folder, allowed", [
+    ("learning", {"rpinn.elimination.arr"}),
+    ("elimination/fdi", {"rpinn.elimination.arr", "rpinn.elimination.fdi"}),
+])
+def test_consumers_import_only_the_contract(folder, allowed):
+    offenders = []
+    for path in sorted((ROOT / folder).rglob("*.py")):
+        bad = elimination_modules_imported(path) - allowed
+        if bad:
+            offenders.append(f"{path.relative_to(ROOT)} imports {sorted(bad)}")
+    assert not offenders, offenders
 
 
 def modules_after_import(module: str) -> set[str]:
@@ -58,8 +98,9 @@ def modules_after_import(module: str) -> set[str]:
 
 @pytest.mark.parametrize("module, forbidden", [
     ("rpinn.learning", "sympy"),
-    ("rpinn.elimination.ast", "sympy"),
-    ("rpinn.elimination.ast", "torch"),
+    ("rpinn.elimination.arr", "sympy"),
+    ("rpinn.elimination.arr", "torch"),
+    ("rpinn.elimination.arr", "networkx"),
     ("rpinn.elimination.fdi", "sympy"),
     ("rpinn.elimination.fdi", "torch"),
     ("rpinn.elimination.model", "torch"),

@@ -30,7 +30,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import DataError
+from ..arr import DataError
 from . import kernels as K
 
 Jet = tuple[str, int]

@@ -20,7 +20,7 @@ variable).
 ARRs are polynomials: no square root is taken, so no branch is ever chosen
 silently; a relation obtained by squaring holds on both branches.
 
-Only numpy and :mod:`rpinn.elimination.ast` are used here (no sympy, no torch).
+Only numpy and :mod:`rpinn.elimination.arr` are used here (no sympy, no torch).
 """
 from __future__ import annotations
 
@@ -31,8 +31,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .. import ast as A
-from ..errors import FormatError
+from .. import arr as A
+from ..arr import FormatError
 
 Jet = tuple[str, int]
 

@@ -22,8 +22,9 @@ import re
 from pathlib import Path
 from typing import Any
 
-from ..errors import FormatError
+from ..arr import FormatError
 from . import kernels
+from ..arr import jumps
 from .differentiators import SavitzkyGolay
 from .isolation import FaultSignature
 from .residuals import ResidualGenerator
@@ -156,9 +157,14 @@ def diagnose(alarmed):
 
 
 def _kernel_source() -> str:
-    text = Path(kernels.__file__).read_text()
-    start = text.index("\nimport math")
-    return text[start + 1:]
+    """The kernels module's code, then the one jump detector's (both numpy only), import lines dropped."""
+    parts = []
+    for mod in (kernels, jumps):
+        text = Path(mod.__file__).read_text()
+        start = text.index("\nimport ")
+        body = text[start + 1:]
+        parts.append(body.replace("__all__", "_exported_all"))
+    return "\n\n".join(parts)
 
 
 def export_python(generator: ResidualGenerator, calibration: Calibration | None = None) -> str:

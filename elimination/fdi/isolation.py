@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
-from ..ast import ArrBundle
+from ..arr import ArrBundle
 
 
 @dataclass(frozen=True)

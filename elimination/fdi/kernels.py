@@ -160,36 +160,6 @@ def first_alarm(t, r, valid, threshold, persistence):
     return float(t[hits[0]]) if len(hits) else None
 
 
-def detect_jumps(t, u, k=8.0):
-    """Times of steps in a sampled input: ``|Δu| > k · σ(Δu)`` (σ robust, from the MAD), runs merged.
-
-    On a noise-free piecewise-constant input every nonzero increment is a jump.
-    Returns, per run of large increments, the time of the first sample after
-    the largest one (the first sample carrying the new value), the convention
-    of ``rpinn.elimination.data.detect_jumps`` and of the simulator.
-    """
-    u = np.asarray(u, dtype=float)
-    d = np.diff(u)
-    if len(d) == 0:
-        return []
-    sigma = 1.482602218505602 * np.median(np.abs(d - np.median(d)))
-    floor = 1e-12 * (1.0 + np.max(np.abs(u)))
-    hit = np.abs(d - np.median(d)) > max(k * sigma, floor)
-    jumps = []
-    i, n = 0, len(d)
-    while i < n:
-        if hit[i]:
-            j = i
-            while j + 1 < n and hit[j + 1]:
-                j += 1
-            k = i + int(np.argmax(np.abs(d[i:j + 1] - np.median(d))))
-            jumps.append(float(t[k + 1]))
-            i = j + 1
-        else:
-            i += 1
-    return jumps
-
-
 def savgol_jets(t, signals, orders, window, degree):
     """Jets ``(name, k) -> array`` of every signal in ``orders`` by local polynomial fits.
 

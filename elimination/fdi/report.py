@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DataError
+from ..arr import DataError
 from .isolation import Diagnosis, FaultSignature, isolate
 from .residuals import ResidualGenerator, Residuals
 from .thresholds import MARGIN, PERSISTENCE, QUANTILE, Alarm, Calibration, calibrate, detect

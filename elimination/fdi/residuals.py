@@ -21,8 +21,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..ast import ArrBundle
-from ..errors import DataError, FormatError
+from ..arr import ArrBundle
+from ..arr import DataError, FormatError, detect_jumps
 from . import kernels as K
 from .differentiators import Differentiator, make_differentiator
 from .evaluate import BLOCK, CompiledArr
@@ -110,7 +110,7 @@ def _columns(data: Any) -> tuple[np.ndarray, dict[str, np.ndarray], list[float] 
     t = getattr(data, "t", None)
     if t is None:
         raise DataError(f"cannot read data from a {type(data).__name__}",
-                        fix="pass a DataSet (rpinn.elimination.data.load_data) or a dict with 't'")
+                        fix="pass a DataSet (rpinn.elimination.arr.load_data) or a dict with 't'")
     cols: dict[str, np.ndarray] = {}
     for group in ("outputs", "inputs"):
         part = getattr(data, group, None) or {}
@@ -243,13 +243,13 @@ class ResidualGenerator:
     def evaluate(self, data: Any, *, jump_times: Iterable[float] | None = None) -> Residuals:
         """Residuals of the chosen ARRs on ``data``.
 
-        ``data`` is a :class:`~rpinn.elimination.data.DataSet`, a mapping
+        ``data`` is a :class:`~rpinn.elimination.arr.DataSet`, a mapping
         ``{"t": times, "signals": {name: array}, "jump_times": [...]}`` (any
         signal name), or a flat mapping ``{"t": times, name: array, …}`` in
         which ``t`` and ``jump_times`` are reserved.
 
         ``jump_times`` overrides the data's jump times; when neither is known
-        the input columns are scanned for steps (:func:`kernels.detect_jumps`).
+        the input columns are scanned for steps (:func:`rpinn.elimination.arr.detect_jumps`).
         """
         t, cols, data_jumps, path = self._read(data)
         if jump_times is not None:
@@ -257,7 +257,7 @@ class ResidualGenerator:
         elif data_jumps is not None:
             jumps, source = sorted(float(x) for x in data_jumps), "data"
         elif self.inputs:
-            found = sorted({j for u in self.inputs for j in K.detect_jumps(t, cols[u])})
+            found = sorted({j for u in self.inputs for j in detect_jumps(t, cols[u])})
             jumps, source = found, f"detected in {', '.join(self.inputs)}"
         else:
             jumps, source = [], "none"

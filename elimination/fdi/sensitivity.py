@@ -3,11 +3,11 @@
 Used for the first-order noise propagation that normalises residuals
 (:class:`~rpinn.elimination.fdi.residuals.ResidualGenerator`): the residual's
 sensitivity to the estimation error of each jet. Jets (``y1``, ``y1'``, …) are
-treated as independent variables. stdlib + :mod:`rpinn.elimination.ast` only.
+treated as independent variables. stdlib + :mod:`rpinn.elimination.arr` only.
 """
 from __future__ import annotations
 
-from .. import ast as A
+from .. import arr as A
 
 Jet = tuple[str, int]
 

@@ -23,7 +23,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import DataError, FormatError
+from ..arr import DataError, FormatError
 from . import kernels as K
 from .residuals import Residuals
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import flint
 import sympy as sp
 
-from ..errors import EliminationError
+from ..arr import EliminationError
 from ..model import Model
 from ._ring import Ring, primitive
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ..errors import BudgetExceededError, EliminationError
+from ..arr import BudgetExceededError, EliminationError
 from ..jets import jets_in, prolong, split
 from ..model import Model
 from .base import Clock, EliminationProblem

@@ -14,7 +14,7 @@ from typing import ClassVar
 
 import sympy as sp
 
-from ..errors import BudgetExceededError
+from ..arr import BudgetExceededError
 from ..model import Model
 from ..structural.types import DifferentiationPlan
 

@@ -44,7 +44,7 @@ import flint
 import networkx as nx
 import sympy as sp
 
-from ..errors import BudgetExceededError, EliminationError
+from ..arr import BudgetExceededError, EliminationError
 from ._factors import essential_part
 from ._ring import Ring, free_of, primitive, to_canonical
 from ._system import bounded, prolonged_system, sort_relations

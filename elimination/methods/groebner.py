@@ -42,7 +42,7 @@ from typing import ClassVar
 import flint
 import sympy as sp
 
-from ..errors import BudgetExceededError, EliminationError
+from ..arr import BudgetExceededError, EliminationError
 from ..jets import split
 from ._factors import essential_part
 from ._ring import Ring, free_of, primitive, to_canonical

@@ -33,7 +33,7 @@ from ..differential.charset import Hooks, Inconsistent, characteristic_set
 from ..differential.ranking import Ranking
 from ..differential.reduction import ChainElement
 from ..differential.ring import JetRing, OrderOverflow
-from ..errors import BudgetExceededError, EliminationError
+from ..arr import BudgetExceededError, EliminationError
 from ..jets import jets_in
 from .base import Budget, Clock, EliminationMethod, EliminationProblem, register
 

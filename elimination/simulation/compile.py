@@ -47,7 +47,7 @@ import networkx as nx
 import numpy as np
 import sympy as sp
 
-from ..errors import SimulationError
+from ..arr import SimulationError
 from ..jets import constant, jet, jets_in
 from .codegen import explicit, integrate_source, linear, newton_n, newton_scalar, p as _p, stage_source
 

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DataError, SimulationError
+from ..arr import DataError, SimulationError
 
 KINDS = ("constant", "steps", "piecewise", "sine", "chirp", "prbs", "csv")
 
@@ -283,7 +283,7 @@ def _prbs(model, name, raw, grid, rng, where):
 
 def _csv(model, name, raw, grid, rng, where):
     """A column of a CSV file (path relative to the model file), interpolated onto the grid."""
-    from ..data import read_table
+    from ..arr import read_table
     _keys(model, raw, ("kind", "file", "column", "time_column", "interpolate"), where)
     file = raw.get("file")
     if not isinstance(file, str):

@@ -14,7 +14,7 @@ from typing import Callable
 import numpy as np
 import sympy as sp
 
-from ..errors import SimulationError
+from ..arr import SimulationError
 from ..expressions import Scope, parse_expression
 from ..jets import constant, jet
 

@@ -9,7 +9,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..arr import SimulationError
 from .compile import NumericFailure, compile_model
 from .inputs import Grid, make_signal
 from .noise import INPUT_STREAM, NOISE_STREAM, add_noise, generator, noise_sigma
@@ -41,7 +41,7 @@ class SimulationResult:
     def to_csv(self, path: str | Path | None = None, with_states: bool = False) -> str:
         """CSV text ``t,<inputs>,<outputs>[,<states>,<algebraic>]``; with a path, also write the file
         and its JSON sidecar ``<path>.json``."""
-        from .io import csv_text, write
+        from ..arr import csv_text, write_dataset as write
         if path is None:
             return csv_text(self, with_states)
         return write(self, str(path), with_states)

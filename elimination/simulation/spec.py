@@ -3,7 +3,7 @@
 :func:`resolve_spec` merges the model's ``simulation:`` mapping with explicit
 overrides (keyword arguments of :func:`rpinn.elimination.simulation.simulate`
 or CLI options) into one validated :class:`SimulationSpec`. Every mistake is a
-:class:`~rpinn.elimination.errors.SimulationError` naming the model file and
+:class:`~rpinn.elimination.arr.SimulationError` naming the model file and
 the key (``simulation.inputs.U.hold``), what is wrong and how to fix it.
 The keys are documented in ``docs/simulation.md``.
 """
@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from ..errors import SimulationError
+from ..arr import SimulationError
 
 KEYS = ("t_end", "n_points", "dt", "solver", "seed", "snr_db", "input_noise", "initial", "inputs", "valid_region",
         "divergence_limit", "scipy")

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-from ..errors import RpinnError, StructuralError
+from ..arr import RpinnError, StructuralError
 from ..jets import split
 from .dm import DMDecomposition, dulmage_mendelsohn, over_determined
 from .faults import FaultAnalysis, fault_analysis

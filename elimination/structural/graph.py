@@ -25,7 +25,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Iterable, Mapping, Sequence
 
-from ..errors import StructuralError
+from ..arr import StructuralError
 
 
 @dataclass(frozen=True)

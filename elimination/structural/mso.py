@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 from typing import Callable, Iterable
 
-from ..errors import BudgetExceededError
+from ..arr import BudgetExceededError
 from .dm import is_pso, over_determined, redundancy
 from .graph import Structure, adjacency, max_matching
 
@@ -198,7 +198,7 @@ def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,
 
     Each MSO is a tuple of equation names in structure order; the list is
     sorted by the equations' structure indices. ``seconds`` bounds the run
-    (:class:`~rpinn.elimination.errors.BudgetExceededError` when exceeded).
+    (:class:`~rpinn.elimination.arr.BudgetExceededError` when exceeded).
 
     Examples
     --------

@@ -63,7 +63,7 @@ import heapq
 import time
 from typing import Iterable, Mapping, Sequence
 
-from ..errors import BudgetExceededError, StructuralError
+from ..arr import BudgetExceededError, StructuralError
 from .dm import over_determined
 from .graph import DifferentialStructure, Structure, max_matching
 from .mso import is_mso

@@ -5,7 +5,7 @@ import abc
 
 import torch
 
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import TrainingError
 
 ENGINES: dict[str, type["DerivativeEngine"]] = {}
 

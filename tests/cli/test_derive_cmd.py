@@ -7,7 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from rpinn.cli.main import cli, main
-from rpinn.elimination.ast import ArrBundle
+from rpinn.elimination.arr import ArrBundle
 
 
 def run(*args):

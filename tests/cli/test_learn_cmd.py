@@ -11,8 +11,7 @@ import pytest
 
 from rpinn.cli.main import main
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "learning"))
-from learning_fixtures import TRUE_A, lag_bundle, lag_data  # noqa: E402
+from learning_fixtures import TRUE_A, lag_bundle, lag_data
 
 
 @pytest.fixture

@@ -48,7 +48,7 @@ def test_user_error_is_one_line_exit_1(tmp_path):
     bad.write_text("name: x\nstates: [a\n")
     # `systems` takes no SYSTEM; use the library error path through a command that loads a model
     code = ("import sys; from rpinn.cli.main import main; "
-            "from rpinn.elimination.errors import ModelError\n"
+            "from rpinn.elimination.arr import ModelError\n"
             "import rpinn.cli.main as m, click\n"
             "@m.cli.command('boom')\n"
             "@click.argument('path')\n"

@@ -98,7 +98,7 @@ def test_export_module_matches_the_command(records, tmp_path):
     spec = importlib.util.spec_from_file_location("gen_cli", out)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    from rpinn.elimination.data import load_data
+    from rpinn.elimination.arr import load_data
     ds = load_data(records / "f1.csv", inputs=["U"], outputs=["y1", "y2"])
     det = mod.detect(ds.t, {**ds.inputs, **ds.outputs}, ds.jump_times["U"])
     r = invoke("residuals", "friction", "--data", str(records / "f1.csv"), "--calibrate", str(records / "nominal.csv"),

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rpinn.elimination.check import expr_of, free_algebraic, sample_jets, vanishes
-from rpinn.elimination.errors import EliminationError
+from rpinn.elimination.arr import EliminationError
 from rpinn.elimination.jets import constant, jet, prolong
 from rpinn.elimination.model import load_model
 from rpinn.systems import load

@@ -5,10 +5,10 @@ import json
 
 import pytest
 
-from rpinn.elimination.ast import ArrBundle
+from rpinn.elimination.arr import ArrBundle
 from rpinn.elimination.check import check_bundle, expr_of
 from rpinn.elimination.derive import DEFAULT_METHOD, derive, fast_node
-from rpinn.elimination.errors import EliminationError, StructuralError
+from rpinn.elimination.arr import EliminationError, StructuralError
 from rpinn.elimination.structural import msos_of
 from rpinn.elimination.to_ast import to_node
 from rpinn.systems import load

@@ -5,7 +5,7 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings, strategies as st
 
-from rpinn.elimination.errors import ModelError
+from rpinn.elimination.arr import ModelError
 from rpinn.elimination.expressions import Scope, parse_equation, parse_expression
 from rpinn.elimination.jets import constant, jet
 

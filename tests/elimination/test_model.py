@@ -6,7 +6,7 @@ import textwrap
 import pytest
 import sympy as sp
 
-from rpinn.elimination.errors import ModelError
+from rpinn.elimination.arr import ModelError
 from rpinn.elimination.jets import constant, jet
 from rpinn.elimination.model import load_model
 from rpinn.systems import bundled, load, resolve

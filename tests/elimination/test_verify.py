@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from rpinn.elimination.errors import ModelError
+from rpinn.elimination.arr import ModelError
 from rpinn.elimination.model import load_model
 from rpinn.elimination.verify import verify
 from rpinn.systems import load
@@ -133,7 +133,7 @@ equations:
 
 def test_exact_verdict_stands_when_trajectories_cannot_be_sampled():
     """x = u makes the model index 2: the numeric sampler cannot draw a point, the exact test still decides."""
-    from rpinn.elimination.errors import EliminationError
+    from rpinn.elimination.arr import EliminationError
     m = load_model(INDEX2)
     v = verify(m, "y - u")
     assert v.holds and v.notes and "unavailable" in v.notes[0]

@@ -9,9 +9,9 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.ast import fold
-from rpinn.elimination.errors import FormatError
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import fold
+from rpinn.elimination.arr import FormatError
 from rpinn.learning.compiler import compile_affine, compile_expr, parameter_degree, term_scale_fn
 
 CONSTS = {"k1": 0.5, "k2": -1.25}

@@ -6,7 +6,7 @@ import math
 import pytest
 import torch
 
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import TrainingError
 from rpinn.learning.derivatives import AutogradEngine, TaylorEngine, get_engine
 from rpinn.learning.derivatives.taylor import tanh_series
 from rpinn.learning.network import BatchedMLP, SignalSurrogate

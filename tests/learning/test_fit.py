@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from rpinn.elimination.errors import DataError, TrainingError
+from rpinn.elimination.arr import DataError, TrainingError
 from rpinn.learning import FitConfig, fit, paper
 
 from learning_fixtures import TRUE_A, TRUE_B, lag_bundle, lag_data
@@ -117,7 +117,7 @@ def test_unknown_arr_name(bundle, data):
 
 
 def test_divergence_is_a_clear_error_with_last_good_state(data):
-    from rpinn.elimination import ast as A
+    from rpinn.elimination import arr as A
     b = lag_bundle()
     # a relation that overflows float64 in the joint stage: (1e10 * y)^40 * a
     b.arrs[0].expr = A.add(b.arrs[0].expr, A.mul(A.par("a"), A.pow_(A.mul(A.const("big"), A.sig("y", 0)), 40)))

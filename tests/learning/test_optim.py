@@ -6,7 +6,7 @@ import math
 import pytest
 import torch
 
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import TrainingError
 from rpinn.learning.optim import Trainer
 
 

@@ -7,8 +7,8 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.errors import FormatError
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import FormatError
 from rpinn.learning.compiler import parameter_degree
 from rpinn.learning.loss import ArrLoss
 from rpinn.learning.polynomial import Polynomials, TooLarge, expand
@@ -85,7 +85,7 @@ def test_expansion_work_budget(monkeypatch):
 
 def test_loss_falls_back_to_the_closures_beyond_the_budget(monkeypatch):
     import rpinn.learning.polynomial as P
-    from rpinn.elimination.ast import Arr
+    from rpinn.elimination.arr import Arr
     expr = A.add(A.mul(A.par("p"), A.sig("y1", 1)), A.pow_(A.add(A.sig("y1", 0), A.sig("u", 0)), 3))
     arr = Arr(name="R", equations=["e"], expr=expr)
     params = [{"name": "p", "guess": 1.0}]

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import TrainingError
 from rpinn.learning.select import arr_order, select_arrs
 
 

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination.errors import DataError
+from rpinn.elimination.arr import DataError
 from rpinn.learning.series import MIN_SEGMENT_POINTS, from_data
 
 ROLES = {"u": "input", "y": "output", "q": "output"}

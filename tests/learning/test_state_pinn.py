@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rpinn.elimination.errors import TrainingError
+from rpinn.elimination.arr import TrainingError
 from rpinn.learning import FitConfig, fit
 
 from learning_fixtures import TRUE_A, TRUE_B, lag_bundle, lag_data
@@ -35,7 +35,7 @@ DRIVE_A, DRIVE_B = 0.5, 1.0
 
 
 def drive_bundle(guess=(0.25, 0.5)):
-    from rpinn.elimination import ast as A
+    from rpinn.elimination import arr as A
     neg = A.num(-1)
     eqs = [
         {"name": "e1", "kind": "dynamic", "faults": [],
@@ -108,7 +108,7 @@ def test_state_pinn_is_deterministic():
 
 def test_unknown_reached_by_no_pointwise_solve_gets_a_physics_fit():
     # the output is x^2: x is never solved from it (no root is picked); the physics fit finds it
-    from rpinn.elimination import ast as A
+    from rpinn.elimination import arr as A
     b = lag_bundle(with_model=True)
     eqs = [dict(e) for e in b.model["equations"]]
     eqs[1]["expr"] = A.add(A.sig("y", 0), A.mul(A.num(-1), A.pow_(A.var("x", 0), 2)))
@@ -123,7 +123,7 @@ def test_unknown_reached_by_no_pointwise_solve_gets_a_physics_fit():
 
 def test_vanishing_coefficient_is_a_clear_error():
     # x2 = x1' + x1 needs the coefficient of x2 in e1; scaled by an input that is identically 0 it vanishes
-    from rpinn.elimination import ast as A
+    from rpinn.elimination import arr as A
     b = drive_bundle()
     eqs = [dict(e) for e in b.model["equations"]]
     eqs[0]["expr"] = A.add(A.var("x1", 1), A.var("x1", 0), A.mul(A.num(-1), A.sig("u", 0), A.var("x2", 0)))

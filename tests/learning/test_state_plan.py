@@ -4,8 +4,8 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.ast import signal_orders
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import signal_orders
 from rpinn.learning.state_plan import degree_in, plan_initialisation
 from rpinn.systems import load
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rpinn.elimination.ast import ArrBundle
+from rpinn.elimination.arr import ArrBundle
 
 HERE = Path(__file__).resolve().parent
 

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination.errors import DataError
+from rpinn.elimination.arr import DataError
 from rpinn.elimination.fdi import kernels as K
 from rpinn.elimination.fdi.differentiators import (REGISTRY, Given, SavitzkyGolay, SmoothingSpline,
                                                    make_differentiator, noise_sigma)
@@ -131,15 +131,6 @@ def test_noise_sigma_estimate(rng):
     t = np.linspace(0, 1, 20000)
     x = np.sin(2 * np.pi * t) + rng.normal(0, 0.05, t.size)
     assert noise_sigma(x) == pytest.approx(0.05, rel=0.05)
-
-
-def test_detect_jumps_on_a_noisy_staircase(rng):
-    t = np.arange(0, 1, 1e-3)
-    u = np.where(t < 0.3, 1.0, np.where(t < 0.7, 3.0, 2.0)) + rng.normal(0, 0.01, t.size)
-    jumps = K.detect_jumps(t, u)
-    assert len(jumps) == 2
-    np.testing.assert_allclose(jumps, [0.3, 0.7], atol=1.5e-3)
-    assert K.detect_jumps(t, np.sin(t)) == []
 
 
 @settings(max_examples=25, deadline=None)

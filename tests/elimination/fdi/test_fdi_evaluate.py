@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.errors import FormatError
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import FormatError
 from rpinn.elimination.fdi.evaluate import DOT_MIN, CompiledArr, emit, exact_value, lower
 
 SIGNALS = [("y", 0), ("y", 1), ("y", 2), ("u", 0), ("u", 1)]

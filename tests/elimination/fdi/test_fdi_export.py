@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.ast import Arr, ArrBundle
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import Arr, ArrBundle
 from rpinn.elimination.fdi.differentiators import SavitzkyGolay
 from rpinn.elimination.fdi.export import export_python
 from rpinn.elimination.fdi.report import calibrate_generator, diagnose

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.ast import Arr, ArrBundle
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import Arr, ArrBundle
 from rpinn.elimination.fdi.isolation import FaultSignature, isolate
 
 

@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.ast import Arr, ArrBundle
-from rpinn.elimination.errors import DataError, FormatError
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import Arr, ArrBundle
+from rpinn.elimination.arr import DataError, FormatError
 from rpinn.elimination.fdi.differentiators import SavitzkyGolay, SmoothingSpline
 from rpinn.elimination.fdi.residuals import ResidualGenerator, parameter_values, parameters_from_result
 
@@ -128,7 +128,7 @@ def test_bad_data_is_a_data_error_naming_the_column():
 
 
 def test_dataset_from_a_simulated_csv(tmp_path, friction_bundle, simulate_friction):
-    from rpinn.elimination.data import load_data
+    from rpinn.elimination.arr import load_data
     sim = simulate_friction(seed=3, snr_db=50.0)
     sim.to_csv(str(tmp_path / "d.csv"))
     ds = load_data(tmp_path / "d.csv", inputs=["U"], outputs=["y1", "y2"])

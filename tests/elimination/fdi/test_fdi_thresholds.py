@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination.errors import DataError
+from rpinn.elimination.arr import DataError
 from rpinn.elimination.fdi import kernels as K
 from rpinn.elimination.fdi.residuals import Residuals
 from rpinn.elimination.fdi.thresholds import Calibration, calibrate, detect

@@ -6,7 +6,7 @@ import sympy as sp
 
 from rpinn.elimination.canonical import same_up_to_factor
 from rpinn.elimination.check import vanishes
-from rpinn.elimination.errors import BudgetExceededError, EliminationError
+from rpinn.elimination.arr import BudgetExceededError, EliminationError
 from rpinn.elimination.jets import constant, jet
 from rpinn.elimination.methods import Budget, EliminationProblem
 from rpinn.elimination.methods.derivation import Derivation

@@ -7,7 +7,7 @@ import sympy as sp
 
 from rpinn.elimination.canonical import same_up_to_factor
 from rpinn.elimination.check import vanishes
-from rpinn.elimination.errors import BudgetExceededError
+from rpinn.elimination.arr import BudgetExceededError
 from rpinn.elimination.jets import constant, jet
 from rpinn.elimination.methods import Budget, Clock, EliminationProblem
 from rpinn.elimination.methods._ring import Ring

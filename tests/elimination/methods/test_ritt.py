@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from rpinn.elimination.canonical import canonical, same_up_to_factor
 from rpinn.elimination.check import vanishes
-from rpinn.elimination.errors import BudgetExceededError, EliminationError
+from rpinn.elimination.arr import BudgetExceededError, EliminationError
 from rpinn.elimination.jets import constant, jet
 from rpinn.elimination.methods.base import REGISTRY, Budget, EliminationProblem
 from rpinn.elimination.methods.ritt import Ritt

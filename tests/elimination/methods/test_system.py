@@ -7,7 +7,7 @@ import flint
 import pytest
 import sympy as sp
 
-from rpinn.elimination.errors import BudgetExceededError, EliminationError
+from rpinn.elimination.arr import BudgetExceededError, EliminationError
 from rpinn.elimination.jets import jet
 from rpinn.elimination.methods import Budget, Clock, EliminationProblem
 from rpinn.elimination.methods._ring import Ring, primitive, to_canonical

@@ -5,7 +5,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from rpinn.elimination.errors import SimulationError
+from rpinn.elimination.arr import SimulationError
 from rpinn.elimination.model import load_model
 from rpinn.elimination.simulation import simulate
 from rpinn.elimination.simulation.compile import compile_model

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from rpinn.elimination.errors import SimulationError
+from rpinn.elimination.arr import SimulationError
 from rpinn.elimination.simulation.inputs import LFSR_TAPS, Grid, lfsr_bits, make_signal
 from rpinn.systems import load
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from rpinn.elimination.errors import SimulationError
+from rpinn.elimination.arr import SimulationError
 from rpinn.elimination.simulation import FaultInjection, parse_fault, simulate
 
 CLEAN = float("inf")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rpinn.elimination.errors import SimulationError
+from rpinn.elimination.arr import SimulationError
 from rpinn.elimination.model import load_model
 from rpinn.elimination.simulation import simulate
 

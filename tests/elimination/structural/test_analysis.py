@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from rpinn.elimination.errors import BudgetExceededError, StructuralError
+from rpinn.elimination.arr import BudgetExceededError, StructuralError
 from rpinn.elimination.methods.base import Budget
 from rpinn.elimination.model import load_model
 from rpinn.elimination.structural import analyse, msos_of, plan_for

@@ -5,7 +5,7 @@ import networkx as nx
 import pytest
 from hypothesis import given, settings
 
-from rpinn.elimination.errors import StructuralError
+from rpinn.elimination.arr import StructuralError
 from rpinn.elimination.structural.graph import Structure, is_matching, maximum_matching
 
 from .strategies import structures

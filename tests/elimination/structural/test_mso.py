@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 
-from rpinn.elimination.errors import BudgetExceededError
+from rpinn.elimination.arr import BudgetExceededError
 from rpinn.elimination.structural.dm import is_so
 from rpinn.elimination.structural.graph import Structure
 from rpinn.elimination.structural.mso import find_msos, is_mso

@@ -7,7 +7,7 @@ import networkx as nx
 import pytest
 from hypothesis import assume, given, settings
 
-from rpinn.elimination.errors import BudgetExceededError, StructuralError
+from rpinn.elimination.arr import BudgetExceededError, StructuralError
 from rpinn.elimination.structural.graph import DifferentialStructure
 from rpinn.elimination.structural.mso import find_msos
 from rpinn.elimination.structural.plan import differentiation_plan, is_plan, prolonged_structure

@@ -1,4 +1,5 @@
-"""THE data loader: every command that takes ``--data`` reads its file through :func:`load_data`.
+"""THE data-set format: one reader (:func:`load_data`) for every command that takes ``--data``,
+one writer (:func:`write_dataset`, used by ``rpinn simulate``).
 
 A data set is a table with a time column ``t`` and one column per measured
 signal of the model (its inputs and outputs), matched by name, as CSV (header
@@ -23,6 +24,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .errors import DataError
+from .jumps import detect_jumps
 
 TIME_COLUMNS = ("t", "time")
 
@@ -251,32 +253,44 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
     return DataSet(t, ins, outs, path, meta, jumps, states)
 
 
-def detect_jumps(t: np.ndarray, u: np.ndarray, *, factor: float = 8.0) -> list[float]:
-    """Times at which a (possibly noisy) piecewise-constant signal jumps.
-
-    A jump is a sample-to-sample change larger than ``factor`` robust standard deviations of
-    the changes (median absolute deviation, scaled by 1.4826); a run of consecutive large
-    changes counts once, at its largest change. The returned time is that of the first sample
-    carrying the new value. Smooth signals give no jumps.
-    """
-    u = np.asarray(u, dtype=np.float64)
-    if u.size < 3:
-        return []
-    d = np.diff(u)
-    sigma = 1.4826 * float(np.median(np.abs(d - np.median(d))))
-    floor = 1e-9 * max(1.0, float(np.max(np.abs(u))))
-    big = np.flatnonzero(np.abs(d) > max(factor * sigma, floor))
-    out: list[float] = []
-    start = 0
-    while start < big.size:
-        stop = start
-        while stop + 1 < big.size and big[stop + 1] == big[stop] + 1:
-            stop += 1
-        run = big[start:stop + 1]
-        k = int(run[np.argmax(np.abs(d[run]))])
-        out.append(float(t[k + 1]))
-        start = stop + 1
-    return out
+# -- writer: CSV + JSON sidecar (read back by load_data) ------------------------
+def columns(result, with_states: bool) -> list[str]:
+    names = ["t", *result.inputs, *result.outputs]
+    if with_states:
+        names += [s for s in result.states if s not in names]
+    return names
 
 
-__all__ = ["DataSet", "load_data", "read_table", "detect_jumps", "TIME_COLUMNS"]
+def csv_text(result, with_states: bool = False) -> str:
+    names = columns(result, with_states)
+    arrays = [result.t, *result.inputs.values(), *result.outputs.values()]
+    if with_states:
+        arrays += [result.clean[s] for s in names[1 + len(result.inputs) + len(result.outputs):]]
+    cols = [(a + 0.0).tolist() for a in arrays]  # + 0.0 writes -0.0 as 0.0
+    rows = [",".join(names)]
+    rows += [",".join(map(repr, row)) for row in zip(*cols)]
+    return "\n".join(rows) + "\n"
+
+
+def sidecar(result, with_states: bool = False) -> dict:
+    names = columns(result, with_states)
+    meta = dict(result.meta)
+    meta["columns"] = {"time": "t", "inputs": list(result.inputs), "outputs": list(result.outputs),
+                       "states": names[1 + len(result.inputs) + len(result.outputs):]}
+    return meta
+
+
+def write_dataset(result, path: str, with_states: bool = False) -> str:
+    """Write ``path`` and ``path + '.json'``; return the CSV text."""
+    text = csv_text(result, with_states)
+    side = json.dumps(sidecar(result, with_states), indent=2, sort_keys=True) + "\n"
+    try:
+        Path(path).write_text(text)
+        Path(path + ".json").write_text(side)
+    except OSError as exc:
+        raise DataError(f"cannot write the file ({exc.strerror})", file=path,
+                        fix="check that the folder exists and is writable") from None
+    return text
+
+
+__all__ = ["DataSet", "load_data", "read_table", "write_dataset", "csv_text", "sidecar", "TIME_COLUMNS"]

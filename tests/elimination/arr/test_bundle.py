@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.errors import FormatError
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import FormatError
 
 
 def bundle(expr=None):

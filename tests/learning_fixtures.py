@@ -9,7 +9,8 @@ from __future__ import annotations
 import types
 
 import numpy as np
-from rpinn.elimination import ast as A
+from rpinn.elimination import arr as A
+from rpinn.elimination.structural.continuity import continuous_orders
 
 TRUE_A, TRUE_B = 2.0, 3.0
 
@@ -24,6 +25,7 @@ def lag_bundle(guess_a=1.0, guess_b=1.0, *, with_model=False) -> A.ArrBundle:
                            A.mul(A.num(-1), A.par("b"), A.sig("u", 0)))},
             {"name": "y", "kind": "output", "faults": [], "expr": A.add(A.sig("y", 0), A.mul(A.num(-1), A.var("x", 0)))},
         ]}
+        model["continuity"] = continuous_orders(model, {"y": "output", "u": "input"})   # as derive writes it
     return A.ArrBundle(system="lag", method="hand", signals=[{"name": "y", "role": "output"},
                                                             {"name": "u", "role": "input"}],
                        parameters=[{"name": "a", "guess": guess_a, "bounds": [0.0, None], "true": TRUE_A},

@@ -1,8 +1,8 @@
 """Text and LaTeX renderings of a bundle."""
 from __future__ import annotations
 
-from rpinn.elimination import ast as A
-from rpinn.elimination.render import expr_latex, latex_name, render, render_text
+from rpinn.elimination import arr as A
+from rpinn.elimination.arr import expr_latex, latex_name, render, render_text
 
 
 def _bundle():

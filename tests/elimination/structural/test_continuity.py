@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from rpinn.elimination.derive import derive
-from rpinn.learning.continuity import SMOOTH, continuous_orders
+from rpinn.elimination.structural.continuity import SMOOTH, continuous_orders
 from rpinn.systems import load
 
 
@@ -62,3 +62,10 @@ def test_every_bundled_output_gets_a_count(name):
     out = _orders(name)
     assert sorted(out) == sorted(s["name"] for s in b.signals if s["role"] == "output")
     assert all(isinstance(v, int) and v >= 0 for v in out.values())
+
+
+def test_the_bundle_carries_the_counts():
+    bundle = derive(load("friction"))
+    roles = {s["name"]: s["role"] for s in bundle.signals}
+    assert bundle.model["continuity"] == continuous_orders(bundle.model, roles)
+    assert bundle.model["continuity"]["y2"] >= 3      # w2 three integrations from U

@@ -6,7 +6,8 @@ the equations put between them and the jump. For the friction drive,
 ``L i' = U - R i - Ke w1`` makes ``i'`` jump with ``U`` but not ``i``; the
 driven wheel's speed ``w2`` is three integrations away from ``U``, so ``w2``,
 ``w2'`` and ``w2''`` are continuous. The fit uses these counts to join the
-networks of neighbouring segments (:mod:`rpinn.learning.fit`).
+networks of neighbouring segments (:mod:`rpinn.learning.fit`); it reads them from the bundle's
+``model.continuity`` (written by :func:`rpinn.elimination.to_ast.model_section`).
 
 The count is structural (the generic case, like every structural result of
 rpinn): each equation of the bundle's ``model`` section is matched to the
@@ -24,8 +25,8 @@ from __future__ import annotations
 
 import math
 
-from rpinn.elimination.ast import signal_orders
-from rpinn.elimination.structural.graph import max_matching
+from ..arr import signal_orders
+from .graph import max_matching
 
 SMOOTH = 10 ** 6
 """The count of a signal no jump reaches (continuous to every order)."""

@@ -1,0 +1,162 @@
+"""The ARR bundle: ``Arr``, ``ArrBundle`` and their versioned JSON codec (stdlib only).
+
+This module is the contract between the elimination engine and every consumer
+(torch learning backend, numpy residual generators, exporters). It imports
+neither sympy nor torch. Format: ``docs/arr-format.md``; nodes: :mod:`.nodes`.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+from .errors import FormatError
+from .nodes import Node, names_of, signal_orders, to_text, validate_expr
+
+FORMAT = "rpinn-arr"
+VERSION = 1
+
+
+# -- bundle -----------------------------------------------------------------
+@dataclass
+class Arr:
+    """One analytical redundancy relation ``expr = 0``."""
+
+    name: str
+    equations: list[str]
+    expr: Node
+    orders: dict[str, int] = field(default_factory=dict)
+    parameters: list[str] = field(default_factory=list)
+    faults: list[str] = field(default_factory=list)
+    mso: str | None = None
+    text: str = ""
+
+    def __post_init__(self):
+        if not self.orders:
+            self.orders = signal_orders(self.expr)
+        if not self.parameters:
+            self.parameters = names_of(self.expr, "par")
+        if not self.text:
+            self.text = to_text(self.expr)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {"name": self.name, "equations": list(self.equations), "orders": dict(self.orders),
+             "parameters": list(self.parameters), "faults": list(self.faults)}
+        if self.mso is not None:
+            d["mso"] = self.mso
+        d["expr"] = self.expr
+        d["text"] = self.text
+        return d
+
+
+@dataclass
+class ArrBundle:
+    """A set of ARRs for one system, as produced by one method."""
+
+    system: str
+    method: str
+    signals: list[dict[str, str]]
+    parameters: list[dict[str, Any]]
+    constants: dict[str, float]
+    arrs: list[Arr]
+    model: dict[str, Any] | None = None
+
+    def signal_names(self, role: str | None = None) -> list[str]:
+        return [s["name"] for s in self.signals if role is None or s["role"] == role]
+
+    def arr(self, name: str) -> Arr:
+        for a in self.arrs:
+            if a.name == name:
+                return a
+        raise FormatError(f"no ARR named {name!r}", fix=f"use one of {', '.join(a.name for a in self.arrs)}")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {"format": FORMAT, "version": VERSION, "system": self.system, "method": self.method,
+             "signals": self.signals, "parameters": self.parameters, "constants": self.constants,
+             "arrs": [a.to_dict() for a in self.arrs]}
+        if self.model is not None:
+            d["model"] = self.model
+        return d
+
+    def to_json(self) -> str:
+        """Deterministic JSON (same bundle, same bytes)."""
+        return json.dumps(self.to_dict(), indent=2, ensure_ascii=True) + "\n"
+
+    @classmethod
+    def from_dict(cls, d: Any) -> "ArrBundle":
+        validate_bundle(d)
+        arrs = [Arr(name=a["name"], equations=list(a["equations"]), expr=a["expr"], orders=dict(a["orders"]),
+                    parameters=list(a["parameters"]), faults=list(a["faults"]), mso=a.get("mso"),
+                    text=a.get("text", "")) for a in d["arrs"]]
+        return cls(system=d["system"], method=d["method"], signals=list(d["signals"]),
+                   parameters=list(d["parameters"]), constants=dict(d["constants"]), arrs=arrs,
+                   model=d.get("model"))
+
+    @classmethod
+    def from_json(cls, text: str, *, file: str | None = None) -> "ArrBundle":
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise FormatError(f"invalid JSON: {exc.msg} at line {exc.lineno}", file=file,
+                              fix="write the bundle with `rpinn derive --format json`") from None
+        try:
+            return cls.from_dict(d)
+        except FormatError as exc:
+            raise exc.with_file(file) if file else exc
+
+
+def validate_bundle(d: Any) -> None:
+    """Check a decoded bundle against format version 1; raise :class:`FormatError`."""
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        raise FormatError("not an rpinn ARR bundle (missing \"format\": \"rpinn-arr\")",
+                          fix="write the bundle with `rpinn derive --format json`")
+    if d.get("version") != VERSION:
+        raise FormatError(f"unsupported bundle version {d.get('version')!r}", fix=f"this rpinn reads version {VERSION}")
+    for key, typ in (("system", str), ("method", str), ("signals", list), ("parameters", list),
+                     ("constants", dict), ("arrs", list)):
+        if not isinstance(d.get(key), typ):
+            raise FormatError(f"key {key!r} missing or not a {typ.__name__}", fix="regenerate the bundle")
+    signals = {}
+    for s in d["signals"]:
+        if not isinstance(s, dict) or s.get("role") not in ("output", "input") or not isinstance(s.get("name"), str):
+            raise FormatError(f"bad signal entry {s!r}", where="signals", fix="each is {name, role: output|input}")
+        signals[s["name"]] = s["role"]
+    pars = {p.get("name") for p in d["parameters"] if isinstance(p, dict)}
+    consts = d["constants"]
+    for a in d["arrs"]:
+        if not isinstance(a, dict):
+            raise FormatError(f"bad ARR entry {a!r}", where="arrs", fix="regenerate the bundle")
+        name = a.get("name", "?")
+        for key in ("name", "equations", "orders", "parameters", "faults", "expr"):
+            if key not in a:
+                raise FormatError(f"ARR {name} has no {key!r}", where=f"arrs.{name}", fix="regenerate the bundle")
+        try:
+            validate_expr(a["expr"])
+        except FormatError as exc:
+            exc.where = f"arrs.{name}.{exc.where}"
+            exc.args = (exc.one_line(),)
+            raise
+        for s in signal_orders(a["expr"]):
+            if s not in signals:
+                raise FormatError(f"ARR {name} uses signal {s!r} not listed in signals", where=f"arrs.{name}",
+                                  fix="add it to signals")
+        for p in names_of(a["expr"], "par"):
+            if p not in pars:
+                raise FormatError(f"ARR {name} uses parameter {p!r} not listed in parameters",
+                                  where=f"arrs.{name}", fix="add it to parameters")
+        for c in names_of(a["expr"], "const"):
+            if c not in consts:
+                raise FormatError(f"ARR {name} uses constant {c!r} with no value in constants",
+                                  where=f"arrs.{name}", fix="add its value to constants")
+    model = d.get("model")
+    if model is not None:
+        if not isinstance(model, dict) or not isinstance(model.get("equations"), list):
+            raise FormatError("bad model section", where="model", fix="regenerate the bundle")
+        cont = model.get("continuity", {})
+        if not isinstance(cont, dict) or not all(isinstance(k, str) and isinstance(v, int) and v >= 0
+                                                 for k, v in cont.items()):
+            raise FormatError("bad continuity counts (want output name -> non-negative integer)",
+                              where="model.continuity", fix="regenerate the bundle")
+        for e in model["equations"]:
+            validate_expr(e.get("expr") if isinstance(e, dict) else e, allow_unknowns=True,
+                          path=f"model.{e.get('name', '?') if isinstance(e, dict) else '?'}")
