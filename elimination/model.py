@@ -159,6 +159,22 @@ class Model:
             expr = parse_expression(text, scope, where=where, file=None, suggest=suggest)
         return clear_denominators(expr)[0]
 
+    # -- pipelines (thin; lazy imports keep loading a model cheap) -------------
+    def derive(self, method=None, **options):
+        """The ARR bundle of this model: :func:`rpinn.elimination.derive.derive` (same arguments)."""
+        from .derive import derive
+        return derive(self, method, **options)
+
+    def simulate(self, *, seed: int | None = None, **options):
+        """A simulated data set: :func:`rpinn.elimination.simulation.simulate` (same arguments)."""
+        from .simulation import simulate
+        return simulate(self, seed=seed, **options)
+
+    def load_data(self, path: str | Path):
+        """A measured record of this model's inputs and outputs (:func:`rpinn.elimination.arr.load_data`)."""
+        from .arr import load_data
+        return load_data(path, inputs=list(self.inputs), outputs=list(self.outputs), system=self.name)
+
 
 def _suggester(names: list[str], unknowns: set[str] | None = None):
     def suggest(name: str) -> str:

@@ -7,6 +7,7 @@ neither sympy nor torch. Format: ``docs/arr-format.md``; nodes: :mod:`.nodes`.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -103,6 +104,19 @@ class ArrBundle:
             return cls.from_dict(d)
         except FormatError as exc:
             raise exc.with_file(file) if file else exc
+
+
+    @classmethod
+    def read(cls, path: str | os.PathLike) -> "ArrBundle":
+        """The bundle in a JSON file (written by ``rpinn derive --format json``); errors name the file."""
+        path = str(path)
+        try:
+            with open(path) as fh:
+                text = fh.read()
+        except OSError as exc:
+            raise FormatError(f"cannot read the bundle ({exc.strerror or exc})", file=path,
+                              fix="write it with `rpinn derive SYSTEM --format json -o FILE`") from None
+        return cls.from_json(text, file=path)
 
 
 def validate_bundle(d: Any) -> None:

@@ -3,22 +3,28 @@
 Main entry points (see ``docs/fdi.md``):
 
 - :class:`~rpinn.elimination.fdi.residuals.ResidualGenerator` -- evaluate ARRs on data;
-- :func:`~rpinn.elimination.fdi.report.calibrate_generator` and
-  :func:`~rpinn.elimination.fdi.report.diagnose` -- thresholds, alarms, isolation;
+- :func:`~rpinn.elimination.fdi.report.diagnose` -- the whole pipeline on one record (evaluated
+  once): thresholds (a fault-free record, or the record's first 25 %), alarms, isolation, a report
+  that renders itself (``to_text``, ``to_dict``); :func:`~rpinn.elimination.fdi.plots.write_plots` draws it;
+- :func:`~rpinn.elimination.fdi.report.calibrate_generator` -- thresholds alone (e.g. for export);
 - :func:`~rpinn.elimination.fdi.export.export_python` -- standalone numpy module.
 """
 from __future__ import annotations
 
-__all__ = ["ResidualGenerator", "calibrate_generator", "diagnose", "export_python", "FaultSignature", "isolate"]
+__all__ = ["ResidualGenerator", "calibrate_generator", "diagnose", "FdiReport", "write_plots", "export_python",
+           "FaultSignature", "isolate"]
 
 
 def __getattr__(name):  # lazy: importing the package stays cheap
     if name == "ResidualGenerator":
         from .residuals import ResidualGenerator
         return ResidualGenerator
-    if name in ("calibrate_generator", "diagnose"):
+    if name in ("calibrate_generator", "diagnose", "FdiReport"):
         from . import report
         return getattr(report, name)
+    if name == "write_plots":
+        from .plots import write_plots
+        return write_plots
     if name == "export_python":
         from .export import export_python
         return export_python

@@ -1,13 +1,16 @@
 """One entry point for fault detection and isolation on a record: :func:`diagnose`.
 
-Residuals -> calibrated thresholds -> alarms -> single-fault isolation, with a
-report that says how the thresholds were obtained (which fault-free data) and
-where the residuals were masked.
+Residuals (the record evaluated once) -> calibrated thresholds (a separate
+fault-free record, or the start of the record: the 25 % default window) ->
+alarms -> single-fault isolation, with a report that says how the thresholds
+were obtained (which fault-free data) and where the residuals were masked.
+:meth:`FdiReport.to_text` renders it; :mod:`~rpinn.elimination.fdi.plots` draws it.
 """
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -67,6 +70,32 @@ class FdiReport:
         return "\n".join(lines) + "\n"
 
 
+#: Fraction of the record declared fault-free when no other calibration is given.
+DEFAULT_FAULT_FREE_FRACTION = 0.25
+
+
+def _rule(quantile, margin, persistence) -> dict[str, Any]:
+    return {"quantile": QUANTILE if quantile is None else quantile, "margin": MARGIN if margin is None else margin,
+            "persistence": PERSISTENCE if persistence is None else persistence}
+
+
+def _window_calibration(res: Residuals, until: float, rule: Mapping[str, Any], source: str) -> Calibration:
+    """Thresholds from the samples ``t <= until`` of already evaluated residuals."""
+    t0 = float(res.t[0])
+    if not t0 < until <= float(res.t[-1]):
+        raise DataError(f"fault-free window end {until!r} is outside the record "
+                        f"[{t0:g}, {float(res.t[-1]):g}]", where="--fault-free-until",
+                        fix="give a time inside the record")
+    return calibrate(res, window=(t0, until), source=source, **rule)
+
+
+def _window_source(until: float, record: Any, default: bool) -> str:
+    where = getattr(record, "path", None) or "the data itself"
+    return (f"initial window t <= {until:g} of {where}, declared fault-free"
+            + (" (no --calibrate given: default first 25 % of the record; "
+               "pass --calibrate NOMINAL.csv to calibrate on a separate fault-free record)" if default else ""))
+
+
 def calibrate_generator(generator: ResidualGenerator, *, nominal: Any = None, data: Any = None,
                         fault_free_until: float | None = None, quantile: float = QUANTILE,
                         margin: float = MARGIN, persistence: int = PERSISTENCE,
@@ -74,50 +103,82 @@ def calibrate_generator(generator: ResidualGenerator, *, nominal: Any = None, da
     """Thresholds from a separate fault-free record (``nominal``) or from the start of ``data``.
 
     Exactly one of ``nominal`` and ``fault_free_until`` (with ``data``) must be given.
+    To calibrate and diagnose one record, :func:`diagnose` evaluates it once.
     """
     if (nominal is None) == (fault_free_until is None):
         raise DataError("give either a fault-free record or a fault-free initial window", where="calibration",
                         fix="pass --calibrate NOMINAL.csv, or --fault-free-until T")
+    rule = _rule(quantile, margin, persistence)
     if nominal is not None:
-        res = generator.evaluate(nominal)
         where = getattr(nominal, "path", None)
-        return calibrate(res, quantile=quantile, margin=margin, persistence=persistence,
-                         source=source or f"fault-free record {where or '(in memory)'}")
+        return calibrate(generator.evaluate(nominal), source=source or f"fault-free record {where or '(in memory)'}",
+                         **rule)
     if data is None:
         raise DataError("no data to take the fault-free window from", where="calibration",
                         fix="pass the data record")
-    res = generator.evaluate(data)
-    t0 = float(res.t[0])
-    if not t0 < fault_free_until <= float(res.t[-1]):
-        raise DataError(f"fault-free window end {fault_free_until!r} is outside the record "
-                        f"[{t0:g}, {float(res.t[-1]):g}]", where="--fault-free-until",
-                        fix="give a time inside the record")
-    return calibrate(res, quantile=quantile, margin=margin, persistence=persistence,
-                     window=(t0, fault_free_until),
-                     source=source or f"initial window t <= {fault_free_until:g} of the data itself, "
-                     "declared fault-free")
+    return _window_calibration(generator.evaluate(data), fault_free_until, rule,
+                               source or _window_source(fault_free_until, None, False))
 
 
-def diagnose(generator: ResidualGenerator, data: Any, calibration: Calibration, *,
-             after: float | None = None, jump_times=None) -> FdiReport:
-    """Residuals of ``data``, alarms against ``calibration``, and the single-fault diagnosis.
+def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None, *,
+             after: float | None = None, jump_times=None, quantile: float | None = None,
+             margin: float | None = None, persistence: int | None = None,
+             source: str | None = None) -> FdiReport:
+    """The whole FDI pipeline on one record: residuals (evaluated once), thresholds, alarms, isolation.
 
     Parameters
     ----------
     generator : ResidualGenerator
-    data : DataSet or mapping
+    record : DataSet or mapping
         The record to diagnose.
-    calibration : Calibration
-        Thresholds (from :func:`calibrate_generator`).
+    calibration : Calibration, fault-free record, float or None
+        Where the thresholds come from:
+
+        - a :class:`~rpinn.elimination.fdi.thresholds.Calibration`: used as it is;
+        - a fault-free record (DataSet or mapping): evaluated and calibrated on (the source
+          names its ``path``);
+        - a time ``T``: the record itself up to ``T`` is declared fault-free, and alarms are
+          checked only after ``T``;
+        - ``None`` (default): the same with ``T`` at the first
+          :data:`DEFAULT_FAULT_FREE_FRACTION` (25 %) of the record; the report says so.
     after : float, optional
-        Check alarms only for ``t > after`` (used when the calibration window is
-        the start of this same record).
+        Check alarms only for ``t > after`` (default: the end of the calibration window, if any).
+    jump_times : optional
+        Input jump times overriding the record's (for masking).
+    quantile, margin, persistence : optional
+        The threshold rule (:mod:`~rpinn.elimination.fdi.thresholds`; defaults 0.999, 2, 1) when
+        thresholds are calibrated here.
+    source : str, optional
+        Description of the calibration data for the report (default: derived as above).
+
+    Raises
+    ------
+    DataError
+        A window end outside the record, too few fault-free samples, or a rule given with
+        ready thresholds.
     """
-    res = generator.evaluate(data, jump_times=jump_times)
-    alarms = detect(res, calibration, after=after)
+    res = generator.evaluate(record, jump_times=jump_times)
+    given = {k: v for k, v in (("quantile", quantile), ("margin", margin), ("persistence", persistence))
+             if v is not None}
+    rule = _rule(quantile, margin, persistence)
+    if isinstance(calibration, Calibration):
+        if given:
+            raise DataError(f"threshold rule {sorted(given)} given with ready thresholds", where="calibration",
+                            fix="calibrate with the rule, or drop it")
+        cal = calibration
+    elif calibration is None or (isinstance(calibration, numbers.Real) and not isinstance(calibration, bool)):
+        t0, t1 = float(res.t[0]), float(res.t[-1])
+        until = t0 + DEFAULT_FAULT_FREE_FRACTION * (t1 - t0) if calibration is None else float(calibration)
+        cal = _window_calibration(res, until, rule, source or _window_source(until, record, calibration is None))
+        after = until if after is None else after
+    else:
+        where = getattr(calibration, "path", None)
+        cal = calibrate(generator.evaluate(calibration), source=source or f"fault-free record {where or '(in memory)'}",
+                        **rule)
+    alarms = detect(res, cal, after=after)
     sig = FaultSignature.from_bundle(generator.bundle, generator.names)
     diag = isolate({k: v.alarm for k, v in alarms.items()}, sig)
-    return FdiReport(alarms=alarms, diagnosis=diag, calibration=calibration, signature=sig, residuals=res,
+    return FdiReport(alarms=alarms, diagnosis=diag, calibration=cal, signature=sig, residuals=res,
                      parameters=dict(generator.parameters), checked_after=after)
 
 
