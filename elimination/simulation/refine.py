@@ -1,0 +1,426 @@
+"""Output-error refinement: least squares of the simulated outputs against the measured ones.
+
+``refine_output_error(model, data, start)`` replays the model on the record (:mod:`.replay`:
+rpinn's compiled simulator driven by the measured inputs, DAEs included) and estimates the
+unknown parameters *and* the initial state (every component of the compiled state vector,
+derivative states included) with :func:`scipy.optimize.least_squares` (trust-region
+reflective, parameter bounds from the model). Each output's residual is divided by its noise
+level, estimated robustly from the data (:func:`.replay.noise_level`), so the cost is a
+chi-square and ``rms`` ≈ 1 for every output when the model explains the data.
+
+Uncertainty: the Gauss–Newton covariance ``s² (JᵀJ)⁺`` from the final Jacobian (forward
+differences in scaled variables), ``s²`` the residual variance; directions that the data do
+not determine (singular values below ``1e-8`` of the largest) are left out of the
+pseudo-inverse and every variable that has a component along them gets an infinite standard
+error. :func:`cramer_rao` gives the bound for known noise at the true values (simulated data).
+
+A trial point at which the simulation fails (diverges, a Newton block fails) is not an error:
+its samples from the failure on get the residual :data:`PENALTY` (noise units), so the solver
+steps back. The ``seconds`` budget stops the solve at the best point so far (``success`` False,
+the message says so).
+
+References
+----------
+Ljung, L. (1999). System Identification: Theory for the User, 2nd ed., Prentice Hall,
+Sec. 7.3 (output-error methods) and Sec. 9.2 (asymptotic covariance of the estimate).
+Bard, Y. (1974). Nonlinear Parameter Estimation, Academic Press, Ch. 7 (Gauss–Newton covariance).
+Kay, S. M. (1993). Fundamentals of Statistical Signal Processing: Estimation Theory,
+Prentice Hall, Sec. 3.9 (Cramér–Rao bound for a signal in white Gaussian noise).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..arr import DataError
+from .replay import Replay, ReplayFailure, noise_level
+
+PENALTY = 1.0e3   # residual (in noise units) of each sample a failed simulation does not reach
+RANK_RTOL = 1.0e-8
+
+
+class _OutOfTime(Exception):
+    pass
+
+
+@dataclass
+class Refinement:
+    """The result of :func:`refine_output_error`.
+
+    ``estimates`` every model parameter (fixed ones at their start value), ``initial_states``
+    the estimated initial state by label (``x``, ``der(x)``), ``std_errors`` and ``covariance``
+    over the estimated variables (parameters then initial states; ``inf`` where the data do not
+    determine it), ``rms`` per output in units of its ``noise`` level, ``cost`` half the sum of
+    squared normalised residuals, ``inputs`` how each input was rebuilt from its samples.
+    """
+
+    estimates: dict[str, float]
+    initial_states: dict[str, float]
+    std_errors: dict[str, float]
+    covariance: dict[str, dict[str, float]]
+    rms: dict[str, float]
+    cost: float
+    success: bool
+    message: str
+    nfev: int
+    seconds: float
+    free: tuple[str, ...] = ()
+    noise: dict[str, float] = field(default_factory=dict)
+    inputs: dict[str, str] = field(default_factory=dict)
+    start: dict[str, float] = field(default_factory=dict)
+    at_bounds: tuple[str, ...] = ()
+    n_samples: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-safe dictionary (non-finite numbers become ``None``)."""
+        f = _finite
+        return {
+            "estimates": {k: f(v) for k, v in self.estimates.items()},
+            "initial_states": {k: f(v) for k, v in self.initial_states.items()},
+            "std_errors": {k: f(v) for k, v in self.std_errors.items()},
+            "covariance": {k: {j: f(v) for j, v in row.items()} for k, row in self.covariance.items()},
+            "rms": {k: f(v) for k, v in self.rms.items()},
+            "cost": f(self.cost), "success": bool(self.success), "message": str(self.message),
+            "nfev": int(self.nfev), "seconds": f(self.seconds), "free": list(self.free),
+            "noise": {k: f(v) for k, v in self.noise.items()}, "inputs": dict(self.inputs),
+            "start": {k: f(v) for k, v in self.start.items()}, "at_bounds": list(self.at_bounds),
+            "n_samples": int(self.n_samples),
+        }
+
+
+def _finite(v):
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+class _Problem:
+    """Scaled variables ``z = x / scale`` over (free parameters, initial states)."""
+
+    def __init__(self, replay: Replay, fixed: dict[str, float], free: Sequence[str], x0_labels: Sequence[str],
+                 measured: Mapping[str, np.ndarray] | None, sigmas: Mapping[str, float]):
+        self.replay, self.fixed, self.free, self.x0_labels = replay, fixed, tuple(free), tuple(x0_labels)
+        self.names = self.free + self.x0_labels
+        self.outputs = tuple(sigmas)
+        self.sigmas = {y: float(sigmas[y]) for y in self.outputs}
+        n = replay.t.size
+        if measured is None:
+            self.data = {y: np.zeros(n) for y in self.outputs}
+            self.mask = {y: np.ones(n, dtype=bool) for y in self.outputs}
+        else:
+            self.data = {y: np.asarray(measured[y], dtype=float) for y in self.outputs}
+            self.mask = {y: np.isfinite(self.data[y]) for y in self.outputs}
+        self.scale = np.ones(len(self.names))
+        self.nfev = 0
+
+    def unpack(self, x: np.ndarray) -> tuple[dict[str, float], list[float]]:
+        params = dict(self.fixed)
+        params.update({p: float(v) for p, v in zip(self.free, x[:len(self.free)])})
+        return params, [float(v) for v in x[len(self.free):]]
+
+    def simulate(self, x: np.ndarray):
+        params, x0 = self.unpack(x)
+        self.nfev += 1
+        try:
+            return self.replay.outputs(params, x0), None
+        except ReplayFailure as exc:
+            return None, exc.k
+
+    def residual(self, z: np.ndarray, raw: bool = False) -> np.ndarray:
+        out, k = self.simulate(np.asarray(z) * self.scale)
+        parts = []
+        for y in self.outputs:
+            m = self.mask[y]
+            if out is None:
+                r = np.full(self.replay.t.size, PENALTY)
+                if k:
+                    r[:k] = 0.0
+            else:
+                r = (out[y] - self.data[y]) / self.sigmas[y] if not raw else out[y] / self.sigmas[y]
+            parts.append(r[m])
+        return np.concatenate(parts)
+
+    def split(self, r: np.ndarray) -> dict[str, np.ndarray]:
+        out, i = {}, 0
+        for y in self.outputs:
+            n = int(self.mask[y].sum())
+            out[y], i = r[i:i + n], i + n
+        return out
+
+
+def _jacobian(problem: _Problem, z: np.ndarray, r0: np.ndarray, step: float, central: bool = False,
+              fun=None) -> np.ndarray:
+    fun = fun or problem.residual
+    J = np.empty((r0.size, z.size))
+    for j in range(z.size):
+        h = step * max(1.0, abs(z[j]))
+        zp = z.copy()
+        zp[j] += h
+        if central:
+            zm = z.copy()
+            zm[j] -= h
+            J[:, j] = (fun(zp) - fun(zm)) / (2 * h)
+        else:
+            J[:, j] = (fun(zp) - r0) / h
+    return J
+
+
+def _covariance(J: np.ndarray, s2: float, scale: np.ndarray) -> np.ndarray:
+    """``s² (JᵀJ)⁺`` in the original variables, with ``inf`` where a direction is undetermined."""
+    norms = np.linalg.norm(J, axis=0)
+    norms[norms == 0] = 1.0
+    U, sv, Vt = np.linalg.svd(J / norms, full_matrices=False)
+    keep = sv > RANK_RTOL * (sv[0] if sv.size else 0.0)
+    Vk = Vt[keep].T / sv[keep]
+    cov = s2 * (Vk @ Vk.T) / np.outer(norms, norms)
+    cov = cov * np.outer(scale, scale)
+    null = Vt[~keep]
+    if null.size:
+        bad = np.any(np.abs(null) > 1e-6, axis=0)
+        cov[bad, :] = np.inf
+        cov[:, bad] = np.inf
+    return cov
+
+
+def _noise(data, outputs, t) -> dict[str, float]:
+    sig = {}
+    for y in outputs:
+        v = np.asarray(data.outputs[y], dtype=float)
+        s = noise_level(v[np.isfinite(v)], None)
+        if not (s > 0 and math.isfinite(s)):
+            scale = float(np.nanmax(np.abs(v))) if np.any(np.isfinite(v)) else 1.0
+            s = 1e-6 * (scale or 1.0)   # noise-free record: weight by a tiny level, rms is then large
+        sig[y] = s
+    return sig
+
+
+def refine_output_error(model, data, start: Mapping[str, float], *, initial_states: Mapping[str, float] | None = None,
+                        seconds: float = 30.0, free: Sequence[str] | None = None,
+                        sigmas: Mapping[str, float] | None = None, estimate_initial: bool = True,
+                        solver: str | None = None, max_nfev: int | None = None) -> Refinement:
+    """Refine ``start`` by output-error least squares on ``data`` (see the module docstring).
+
+    Parameters
+    ----------
+    model : Model
+    data : DataSet-like
+        ``t``, ``inputs`` and ``outputs`` ({name: array}), optionally ``jump_times`` {input: [times]}.
+    start : {parameter: value}
+        The start (e.g. the R-PINN estimates); parameters not given start at the model's guess.
+    initial_states : {label: value}, optional
+        Start values of the initial state (labels ``x``, ``der(x)``); the others come from the
+        first output samples, the model's ``simulation.initial``, or 0.
+    seconds : float
+        Budget for the solve; when it runs out the best point so far is returned with
+        ``success=False``.
+    free : parameters to estimate (default all); the others stay at ``start``.
+    sigmas : {output: noise std}, optional
+        Known noise levels; default: estimated from the data.
+    estimate_initial : bool
+        Estimate the initial state too (default), or keep it at its start value.
+    """
+    t_begin = time.perf_counter()
+    outputs = tuple(y for y in model.outputs if y in data.outputs)
+    if not outputs:
+        raise DataError("the record has none of the model's outputs", where="outputs",
+                        fix=f"give at least one of {', '.join(model.outputs)}")
+    values = {p: float(start.get(p, q.guess)) for p, q in model.parameters.items()}
+    free = tuple(model.parameters) if free is None else tuple(free)
+    unknown = [p for p in free if p not in model.parameters]
+    if unknown:
+        raise DataError(f"{unknown[0]} is not a parameter of {model.name}", where="free",
+                        fix=f"choose among {', '.join(model.parameters)}")
+    replay = Replay.build(model, data.t, data.inputs, getattr(data, "jump_times", None), data.outputs, solver)
+    x0 = replay.initial_guess(data.outputs)
+    for k, v in (initial_states or {}).items():
+        if k not in x0:
+            raise DataError(f"{k} is not a component of the initial state", where="initial_states",
+                            fix=f"use {', '.join(replay.labels)}")
+        x0[k] = float(v)
+    sig = dict(sigmas) if sigmas else _noise(data, outputs, data.t)
+    labels = replay.labels if estimate_initial else ()
+    fixed = {p: v for p, v in values.items() if p not in free}
+    fixed_x0 = [x0[lab] for lab in replay.labels]
+    problem = _Problem(replay, fixed, free, labels, data.outputs, {y: sig[y] for y in outputs})
+    if not estimate_initial:
+        problem.unpack = _fixed_initial(problem, fixed_x0)
+    x_start = np.array([values[p] for p in free] + [x0[lab] for lab in labels], dtype=float)
+    lo = np.full(x_start.size, -np.inf)
+    hi = np.full(x_start.size, np.inf)
+    for i, p in enumerate(free):
+        b = model.parameters[p].bounds
+        lo[i] = -np.inf if b[0] is None else float(b[0])
+        hi[i] = np.inf if b[1] is None else float(b[1])
+    x_start = _inside(x_start, lo, hi)
+    problem.scale = _scales(problem, x_start, len(free))
+    z0 = x_start / problem.scale
+    zlo, zhi = lo / problem.scale, hi / problem.scale
+
+    best = {"cost": math.inf, "z": z0.copy(), "r": None}
+    last = {"z": None, "r": None}
+    deadline = t_begin + float(seconds)
+
+    def fun(z):
+        if time.perf_counter() > deadline:
+            raise _OutOfTime
+        r = problem.residual(z)
+        c = 0.5 * float(r @ r)
+        if c < best["cost"]:
+            best.update(cost=c, z=z.copy(), r=r)
+        last.update(z=z.copy(), r=r)
+        return r
+
+    def jac(z):
+        r0 = last["r"] if last["z"] is not None and np.array_equal(last["z"], z) else problem.residual(z)
+        J = _jacobian(problem, z, r0, 1e-7, fun=lambda zz: _timed(problem, zz, deadline))
+        best["J"], best["Jz"] = J, z.copy()
+        return J
+
+    from scipy.optimize import least_squares
+    success, message, J = False, "", None
+    try:
+        if z0.size == 0:
+            fun(z0)
+            success, message = True, "nothing to estimate"
+        else:
+            sol = least_squares(fun, z0, jac=jac, bounds=(zlo, zhi), method="trf", x_scale="jac",
+                                max_nfev=max_nfev or 200, xtol=1e-10, ftol=1e-10, gtol=1e-10)
+            success, message = bool(sol.success), str(sol.message)
+            if 0.5 * float(sol.fun @ sol.fun) <= best["cost"]:
+                best.update(cost=0.5 * float(sol.fun @ sol.fun), z=sol.x.copy(), r=sol.fun)
+            if sol.status == 0:
+                success = False
+                message = f"the evaluation limit ran out ({sol.nfev} evaluations); {message}"
+    except _OutOfTime:
+        success = False
+        message = (f"the time budget of {seconds:g} s ran out after {problem.nfev} simulations; "
+                   f"the best point so far is returned")
+    z = best["z"]
+    if best["r"] is None:
+        best["r"] = problem.residual(z)
+    r = best["r"]
+    if z.size:
+        if best.get("Jz") is not None and np.array_equal(best["Jz"], z):
+            J = best["J"]
+        else:
+            J = _jacobian(problem, z, r, 1e-7)
+    n_res, n_var = r.size, z.size
+    s2 = float(r @ r) / max(n_res - n_var, 1)
+    cov = _covariance(J, s2, problem.scale) if n_var else np.zeros((0, 0))
+    x = z * problem.scale
+    params, x0_est = problem.unpack(x)
+    names = problem.names
+    std = {nm: (math.sqrt(cov[i, i]) if math.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf)
+           for i, nm in enumerate(names)}
+    parts = problem.split(r)
+    rms = {y: float(np.sqrt(np.mean(v ** 2))) if v.size else math.nan for y, v in parts.items()}
+    at_bounds = tuple(p for i, p in enumerate(free)
+                      if (math.isfinite(lo[i]) and x[i] <= lo[i] + 1e-9 * max(1.0, abs(lo[i])))
+                      or (math.isfinite(hi[i]) and x[i] >= hi[i] - 1e-9 * max(1.0, abs(hi[i]))))
+    return Refinement(
+        estimates=params, initial_states=dict(zip(replay.labels, x0_est)), std_errors=std,
+        covariance={a: {b: float(cov[i, j]) for j, b in enumerate(names)} for i, a in enumerate(names)},
+        rms=rms, cost=float(best["cost"] if math.isfinite(best["cost"]) else 0.5 * float(r @ r)),
+        success=success, message=message, nfev=problem.nfev, seconds=time.perf_counter() - t_begin,
+        free=free, noise=dict(problem.sigmas), inputs=dict(replay.reconstruction), start=dict(values),
+        at_bounds=at_bounds, n_samples=int(n_res))
+
+
+def _timed(problem: _Problem, z, deadline: float) -> np.ndarray:
+    if time.perf_counter() > deadline:
+        raise _OutOfTime
+    return problem.residual(z)
+
+
+def _fixed_initial(problem: _Problem, x0: list[float]):
+    def unpack(x):
+        params = dict(problem.fixed)
+        params.update({p: float(v) for p, v in zip(problem.free, x[:len(problem.free)])})
+        return params, list(x0)
+    return unpack
+
+
+def _inside(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``x`` moved strictly inside finite bounds (least_squares needs a feasible start)."""
+    x = x.copy()
+    for i in range(x.size):
+        width = hi[i] - lo[i]
+        margin = 1e-6 * (abs(x[i]) if x[i] != 0 else 1.0)
+        if math.isfinite(width):
+            margin = min(margin, 0.25 * width)
+        if x[i] <= lo[i]:
+            x[i] = lo[i] + margin
+        if x[i] >= hi[i]:
+            x[i] = hi[i] - margin
+    return x
+
+
+def _scales(problem: _Problem, x: np.ndarray, n_free: int) -> np.ndarray:
+    """Parameters scale by their start value, initial states by the size of their trajectory."""
+    scale = np.array([abs(v) if v != 0 else 1.0 for v in x], dtype=float)
+    if x.size > n_free:
+        replay = problem.replay
+        params, x0 = problem.unpack(x)
+        try:
+            traj = _state_sizes(replay, params, x0)
+        except Exception:  # a start that does not simulate: fall back on the values
+            traj = None
+        for i in range(n_free, x.size):
+            size = traj[i - n_free] if traj is not None else 0.0
+            scale[i] = max(abs(x[i]), size) or 1.0
+    return scale
+
+
+def _state_sizes(replay: Replay, params, x0) -> list[float]:
+    """max |x_k(t)| of each initial-state component along the start trajectory."""
+    from .solvers import rk4
+    system, grid = replay.system, replay.grid
+    p = [float(params[q]) for q in replay.model.parameters]
+    faults = [np.zeros(grid.n) for _ in system.faults]
+    with np.errstate(all="ignore"):
+        _, z0 = system.stage(list(x0), [float(s.applied[0]) for s in replay.signals], [0.0] * len(faults), p,
+                             list(replay.z_guess), init=True, log=None)
+        X, _, _ = rk4(system, list(x0), replay.signals, faults, p, z0, grid, replay.limit)
+    sizes = np.nanmax(np.abs(np.where(np.isfinite(X), X, np.nan)), axis=1)
+    return [float(s) if math.isfinite(s) else 0.0 for s in sizes]
+
+
+def cramer_rao(model, t, inputs: Mapping[str, np.ndarray], true_params: Mapping[str, float],
+               true_initial: Mapping[str, float], sigmas: Mapping[str, float], *,
+               jump_times: Mapping[str, Sequence[float]] | None = None, free: Sequence[str] | None = None,
+               estimate_initial: bool = True) -> dict[str, float]:
+    """Cramér–Rao standard deviations: ``sqrt(diag(F⁻¹))``, ``F = Σ_y S_yᵀ S_y / σ_y²``.
+
+    ``S_y`` are the sensitivities of output ``y`` at the true values (central differences of
+    the replayed model, driven by ``inputs``: pass the clean inputs of a simulation). With
+    ``estimate_initial`` (default) the initial states are nuisance parameters, as in
+    :func:`refine_output_error`, and their bounds are returned too. ``inf`` marks a variable
+    the outputs do not determine.
+    """
+    replay = Replay.build(model, t, inputs, jump_times)
+    free = tuple(model.parameters) if free is None else tuple(free)
+    x0 = replay.initial_guess(None)
+    for k, v in true_initial.items():
+        lab = k if k in x0 else None
+        if lab is None:
+            raise DataError(f"{k} is not a component of the initial state", where="true_initial",
+                            fix=f"use {', '.join(replay.labels)}")
+        x0[lab] = float(v)
+    outputs = tuple(y for y in model.outputs if y in sigmas)
+    values = {p: float(true_params[p]) for p in model.parameters}
+    labels = replay.labels if estimate_initial else ()
+    problem = _Problem(replay, {p: v for p, v in values.items() if p not in free}, free, labels, None,
+                       {y: sigmas[y] for y in outputs})
+    if not estimate_initial:
+        problem.unpack = _fixed_initial(problem, [x0[lab] for lab in replay.labels])
+    x = np.array([values[p] for p in free] + [x0[lab] for lab in labels], dtype=float)
+    problem.scale = _scales(problem, x, len(free))
+    z = x / problem.scale
+    fun = lambda zz: problem.residual(zz, raw=True)  # noqa: E731
+    J = _jacobian(problem, z, fun(z), 1e-5, central=True, fun=fun)
+    cov = _covariance(J, 1.0, problem.scale)
+    return {nm: (math.sqrt(cov[i, i]) if math.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf)
+            for i, nm in enumerate(problem.names)}
