@@ -170,6 +170,12 @@ class Model:
         from .simulation import simulate
         return simulate(self, seed=seed, **options)
 
+    def refine(self, data, start, **kw):
+        """Output-error refinement of ``start`` on ``data``:
+        :func:`rpinn.elimination.simulation.refine.refine_output_error` (same arguments)."""
+        from .simulation.refine import refine_output_error
+        return refine_output_error(self, data, start, **kw)
+
     def load_data(self, path: str | Path):
         """A measured record of this model's inputs and outputs (:func:`rpinn.elimination.arr.load_data`)."""
         from .arr import load_data
