@@ -255,6 +255,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         lo[i] = -np.inf if b[0] is None else float(b[0])
         hi[i] = np.inf if b[1] is None else float(b[1])
     x_start = _inside(x_start, lo, hi)
+    x_start, note = _simulable_start(problem, replay, x_start, labels, data.outputs)
     problem.scale = _scales(problem, x_start, len(free))
     z0 = x_start / problem.scale
     zlo, zhi = lo / problem.scale, hi / problem.scale
@@ -312,6 +313,12 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     cov = _covariance(J, s2, problem.scale) if n_var else np.zeros((0, 0))
     x = z * problem.scale
     params, x0_est = problem.unpack(x)
+    if problem.simulate(x)[0] is None:
+        success = False
+        message = ("the model cannot be simulated at the returned point (the simulation fails or diverges "
+                   "there); " + (message or "")).rstrip("; ")
+    if note:
+        message = f"{note}; {message}" if message else note
     names = problem.names
     std = {nm: (math.sqrt(cov[i, i]) if math.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf)
            for i, nm in enumerate(names)}
@@ -327,6 +334,23 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         success=success, message=message, nfev=problem.nfev, seconds=time.perf_counter() - t_begin,
         free=free, noise=dict(problem.sigmas), inputs=dict(replay.reconstruction), start=dict(values),
         at_bounds=at_bounds, n_samples=int(n_res))
+
+
+def _simulable_start(problem: _Problem, replay: Replay, x: np.ndarray, labels, outputs):
+    """``x`` if the model simulates there; else ``x`` with the initial state from the data (then
+    the declared one, then zeros); returns the start and a note saying what was replaced."""
+    if problem.simulate(x)[0] is not None or not labels:
+        return x, ""
+    n_free = len(problem.free)
+    for what, guess in (("the first samples", replay.initial_guess(outputs)),
+                        ("the model's simulation.initial", replay.initial_guess(None)),
+                        ("zeros", {lab: 0.0 for lab in labels})):
+        y = x.copy()
+        y[n_free:] = [guess[lab] for lab in labels]
+        if problem.simulate(y)[0] is not None:
+            return y, (f"the model does not simulate from the given initial state; the refinement started "
+                       f"from the initial state of {what}")
+    return x, "the model does not simulate from the start point"
 
 
 def _timed(problem: _Problem, z, deadline: float) -> np.ndarray:
