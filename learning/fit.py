@@ -85,6 +85,7 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
         raise TrainingError("the selected ARRs use no measured output", where="ARR selection",
                             fix="choose ARRs that involve outputs (--arrs)")
     series = from_data(data, list(dict.fromkeys(fitted + covs)), roles=roles, segment=config.segments)
+    warnings += series.warnings
     lay = Layout(series, dtype=dtype, device=device, jump_margin=config.jump_margin)
     raw = lay.stacked(fitted)
     mean = (raw * lay.w_data.unsqueeze(-1)).sum((0, 1))
@@ -169,9 +170,14 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
         if config.arr_scale != "none":
             loss_r.set_scales({n: v[:, lay.colloc] for n, v in jets.items()},
                               {n: torch.as_tensor(loss_r.guess[n], dtype=dtype, device=device) for n in names})
+        reduced = None
         if use_varpro:
             pars.values = loss_r.solve(jets, full[2])
-        if config.arr_scale == "balanced" and use_varpro:   # needs the least-squares parameters; else "data"
+        elif config.varpro:     # not affine (or normalised): the reduced solve gives a data-driven start
+            reduced = loss_r.reduce(jets, full[2], pars.report())
+            if reduced is not None:
+                pars.assign(reduced)
+        if config.arr_scale == "balanced" and (use_varpro or reduced is not None):   # else "data"
             target = float(data_loss(pred0, full[0], full[1]).detach()) * config.extra.get("balance", 1.0)
             loss_r.set_residual_scales({n: v[:, lay.colloc] for n, v in jets.items()}, pars.current(), target)
         if joins.active:

@@ -26,6 +26,7 @@ import torch
 from rpinn.elimination.arr import Arr, signal_orders
 
 from .compiler import compile_affine, compile_expr, parameter_degree, term_scale_fn
+from .normalise import Normaliser, reduced_solve
 from .polynomial import Polynomials, TooLarge
 
 
@@ -47,7 +48,15 @@ class ArrLoss:
         self.fns = [compile_expr(a.expr, constants, allow_unknowns=allow_unknowns, where=f"arrs.{a.name}")
                     for a in arrs]
         self.scale_fns = [term_scale_fn(a.expr, constants, where=f"arrs.{a.name}") for a in arrs]
-        self.affine = all(parameter_degree(a.expr) <= 1 for a in arrs)
+        self.normalisers = []
+        for a in arrs:
+            try:
+                self.normalisers.append(Normaliser(a.expr, constants, where=f"arrs.{a.name}"))
+            except TooLarge:
+                self.normalisers.append(None)             # too large to expand: the relation as it is
+        #: some relation is divided by a parameter-dependent coefficient (no trivial zero)
+        self.normalised = any(n is not None and not n.trivial for n in self.normalisers)
+        self.affine = all(parameter_degree(a.expr) <= 1 for a in arrs) and not self.normalised
         self.affine_fns = [compile_affine(a.expr, constants, allow_unknowns=allow_unknowns,
                                           where=f"arrs.{a.name}") for a in arrs] \
             if self.affine else None
@@ -74,16 +83,23 @@ class ArrLoss:
     def max_order(self) -> int:
         return max(self.orders.values(), default=0)
 
+    def _theta(self, i: int, params):
+        """The normaliser of relation ``i`` at ``params`` (1 when it is trivial or absent)."""
+        n = self.normalisers[i]
+        return 1.0 if n is None or n.trivial else n.value(params)
+
     def set_scales(self, jets, params) -> None:
         """Data-derived scale of every ARR (floored to avoid division by zero)."""
         with torch.no_grad():
-            s = [float(f(jets, params)) for f in self.scale_fns]
+            s = [float(f(jets, params) / abs(float(self._theta(i, params))))
+                 for i, f in enumerate(self.scale_fns)]
         self.scales = [v if math.isfinite(v) and v > 0 else 1.0 for v in s]
 
     def set_residual_scales(self, jets, params, target: float = 1.0) -> None:
         """Rescale every ARR so that its mean square on the given jets is ``target / len(arrs)``."""
         with torch.no_grad():
-            rms = [float(torch.sqrt(torch.mean(f(jets, params) ** 2))) for f in self.fns]
+            rms = [float(torch.sqrt(torch.mean((f(jets, params) / self._theta(i, params)) ** 2)))
+                   for i, f in enumerate(self.fns)]
         k = math.sqrt(max(target, 1e-300) / len(self.fns))
         self.scales = [r / k if math.isfinite(r) and r > 0 else s for r, s in zip(rms, self.scales)]
 
@@ -96,8 +112,12 @@ class ArrLoss:
         """Scaled residual of every ARR, same shape as the jets' batch."""
         if self.poly is not None:
             F = forms if forms is not None else self.poly.forms(jets)
-            return [r / s for r, s in zip(self.poly.residuals(F, params), self.scales)]
-        return [f(jets, params) / s for f, s in zip(self.fns, self.scales)]
+            raw = self.poly.residuals(F, params)
+        else:
+            raw = [f(jets, params) for f in self.fns]
+        if not self.normalised:
+            return [r / s for r, s in zip(raw, self.scales)]
+        return [r / (self._theta(i, params) * s) for i, (r, s) in enumerate(zip(raw, self.scales))]
 
     def loss(self, jets, params, weights: torch.Tensor, forms=None) -> torch.Tensor:
         """Weighted ``MSE_r`` (weights sum to 1 over the collocation points)."""
@@ -108,6 +128,17 @@ class ArrLoss:
                 total = total + r
             return (weights * total * total).sum()
         return sum((weights * r * r).sum() for r in rs)
+
+    def reduce(self, jets, weights: torch.Tensor, start: dict[str, float]) -> dict[str, float] | None:
+        """Parameters minimising the normalised ``MSE_r`` for these jets, from ``start``
+        (:func:`~rpinn.learning.normalise.reduced_solve`); ``None`` without a monomial basis
+        or on non-finite jets."""
+        if self.poly is None or any(n is None for n in self.normalisers):
+            return None
+        if self.residual == "square_of_sum" and len(self.arrs) > 1:
+            return None                       # the paper's summed residual has no per-relation Gram matrix
+        return reduced_solve(self.poly, self.normalisers, self.scales, self.poly.forms(jets), weights,
+                             start, self.bounds, self.used)
 
     def solve(self, jets, weights: torch.Tensor, forms=None) -> dict[str, float]:
         """Variable projection: least-squares parameters for the current jets (needs ``affine``)."""

@@ -39,6 +39,17 @@ class FittedParameters:
             return {n: float(self.values[n]) for n in self.names}
         return {n: float(self.variable[i].detach()) * self.scale[n] for i, n in enumerate(self.names)}
 
+    def assign(self, values: dict[str, float]) -> None:
+        """Set the current values (the learned variables, or the projected values)."""
+        if self.projected:
+            self.values.update(values)
+            return
+        with torch.no_grad():
+            for i, n in enumerate(self.names):
+                if n in values and values[n] is not None:
+                    self.variable[i] = float(values[n]) / self.scale[n]
+        self.project()
+
     def project(self) -> None:
         """Clamp the learned variables into their bounds (no-op under variable projection)."""
         if self.projected:

@@ -36,6 +36,7 @@ class Series:
     roles: dict[str, str]
     jumps: list[float] = field(default_factory=list)
     path: str | None = None
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def n(self) -> int:
@@ -105,7 +106,8 @@ def from_data(data: Any, names: Iterable[str], *, roles: dict[str, str], segment
     ------
     DataError
         Missing column, wrong length, non-finite values, time not increasing,
-        too few samples, or a segment between jumps too short to fit.
+        too few samples. A segment between jumps too short to fit is merged with its
+        neighbour (``Series.warnings`` says so).
     """
     path = getattr(data, "path", None)
     path = str(path) if path is not None else None
@@ -135,11 +137,16 @@ def from_data(data: Any, names: Iterable[str], *, roles: dict[str, str], segment
     if segment:
         jumps = _segment_jumps(t, signals, roles, getattr(data, "jump_times", None))
     series = Series(t=t, signals=signals, roles={n: roles[n] for n in signals}, jumps=jumps, path=path)
-    for s, idx in enumerate(series.segments()):
-        if len(idx) < MIN_SEGMENT_POINTS:
-            lo = series.jumps[s - 1] if s else t[0]
-            raise DataError(f"segment {s} (from t={lo:g}) between input jumps has only {len(idx)} samples",
-                            file=path, where="input jumps",
-                            fix=f"sample faster or keep input steps at least {MIN_SEGMENT_POINTS} samples apart "
-                                "(or disable segmentation)")
+    while series.jumps:            # a segment too short to fit is merged into its neighbour, with a warning
+        short = [s for s, idx in enumerate(series.segments()) if len(idx) < MIN_SEGMENT_POINTS]
+        if not short:
+            break
+        s = short[0]
+        drop = s - 1 if s > 0 else 0                     # the boundary at its start (the first: at its end)
+        lo = series.jumps[s - 1] if s else t[0]
+        n = len(series.segments()[s])
+        series.warnings.append(f"segment {s} (from t={lo:g}) between jumps has only {n} samples "
+                               f"(fewer than {MIN_SEGMENT_POINTS}): merged with its neighbour across the "
+                               f"jump at t={series.jumps[drop]:g}")
+        series.jumps = series.jumps[:drop] + series.jumps[drop + 1:]
     return series

@@ -97,9 +97,14 @@ def test_bad_data_errors(bundle):
     d.t[10] = d.t[9]
     with pytest.raises(DataError, match="not strictly increasing"):
         fit(bundle, d, FitConfig(**SMALL))
-    d = lag_data(jump=0.01)
-    with pytest.raises(DataError, match="segment 0 .* only 3 samples"):
-        fit(bundle, d, FitConfig(**SMALL))
+
+
+
+def test_a_segment_too_short_is_merged_with_a_warning_not_refused(bundle):
+    # issue 11: the three-tank fit was refused ("segment 4 has only 14 samples")
+    r = fit(bundle, lag_data(jump=0.01), FitConfig(**SMALL))
+    assert any("segment 0" in w and "only 3 samples" in w and "merged" in w for w in r.warnings)
+    assert r.config["segments_used"] == 1
 
 
 @pytest.mark.parametrize("opt,value,match", [

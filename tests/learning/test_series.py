@@ -52,11 +52,12 @@ def test_jump_times_given_for_an_output_are_used():
     assert s.jumps == [0.25, 0.7]
 
 
-def test_input_jumps_too_close_are_still_an_error():
+def test_input_jumps_too_close_merge_the_short_segment_with_a_warning():
     t = np.linspace(0, 1, 1001)
     u = np.where(t < 0.5, 1.0, np.where(t < 0.505, 2.0, 3.0))
-    with pytest.raises(DataError, match="between input jumps has only"):
-        from_data(_data(t, {"u": u}, {}), ["u"], roles=ROLES)
+    s = from_data(_data(t, {"u": u}, {}), ["u"], roles=ROLES)
+    assert s.jumps == [0.505]                    # the 5-sample segment joined the one before it
+    assert len(s.warnings) == 1 and "only 5 samples" in s.warnings[0] and s.warnings[0].endswith("jump at t=0.5")
 
 
 @settings(max_examples=40, deadline=None)
