@@ -37,7 +37,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..arr import DataError
-from .replay import Replay, ReplayFailure, noise_level
+from .replay import Replay, ReplayFailure, noise_level, state_label
 
 PENALTY = 1.0e3   # residual (in noise units) of each sample a failed simulation does not reach
 RANK_RTOL = 1.0e-8
@@ -236,6 +236,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     replay = Replay.build(model, data.t, data.inputs, getattr(data, "jump_times", None), data.outputs, solver)
     x0 = replay.initial_guess(data.outputs)
     for k, v in (initial_states or {}).items():
+        k = state_label(k)
         if k not in x0:
             raise DataError(f"{k} is not a component of the initial state", where="initial_states",
                             fix=f"use {', '.join(replay.labels)}")
@@ -428,8 +429,8 @@ def cramer_rao(model, t, inputs: Mapping[str, np.ndarray], true_params: Mapping[
     free = tuple(model.parameters) if free is None else tuple(free)
     x0 = replay.initial_guess(None)
     for k, v in true_initial.items():
-        lab = k if k in x0 else None
-        if lab is None:
+        lab = state_label(k)
+        if lab not in x0:
             raise DataError(f"{k} is not a component of the initial state", where="true_initial",
                             fix=f"use {', '.join(replay.labels)}")
         x0[lab] = float(v)

@@ -55,6 +55,22 @@ def noise_level(x, t=None) -> float:
     return noise_sigma(np.asarray(x, dtype=float), t)
 
 
+def state_label(key) -> str:
+    """The label of an initial-state component: ``x``, ``der(x)``, ``der(x,2)``; accepts ``(x, j)``,
+    ``der(x,1)`` and spaces (the simulation sidecar writes ``der(x,1)``)."""
+    if isinstance(key, tuple):
+        s, j = key
+    else:
+        text = str(key).replace(" ", "")
+        if not (text.startswith("der(") and text.endswith(")")):
+            return text
+        inner = text[4:-1]
+        s, _, j = inner.partition(",")
+        j = j or 1
+    j = int(j)
+    return s if j == 0 else (f"der({s})" if j == 1 else f"der({s},{j})")
+
+
 def _segments(n: int, t: np.ndarray, jumps) -> list[tuple[int, int]]:
     idx = sorted({int(k) for k in np.searchsorted(t, np.asarray(jumps, dtype=float) - 1e-9 * (t[-1] - t[0] + 1.0))
                   if 0 < k < n})

@@ -1,0 +1,151 @@
+"""Output-error refinement (refine_output_error) and the Cramér–Rao bound on simulated data."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from rpinn.elimination.simulation import simulate
+from rpinn.elimination.simulation.refine import Refinement, cramer_rao, refine_output_error
+from rpinn.elimination.simulation.replay import input_signal
+from rpinn.systems import load
+
+
+def _off(true: dict, factor=0.2) -> dict:
+    """Every parameter moved by ±factor, alternating signs (deterministic)."""
+    return {p: v * (1 + factor * (-1) ** i) for i, (p, v) in enumerate(sorted(true.items()))}
+
+
+def _bound(model, record) -> dict:
+    sim = record.meta
+    initial = {k: v for k, v in sim["initial"].items()}
+    return cramer_rao(model, record.t, {u: record.clean[u] for u in model.inputs}, model.true_parameters(),
+                      initial, {y: sim["noise_sigma"][y] for y in model.outputs}, jump_times=record.jump_times)
+
+
+@pytest.fixture(scope="module")
+def friction():
+    model = load("friction")
+    record = simulate(model, seed=0)
+    return model, record, model.refine(record, _off(model.true_parameters())), _bound(model, record)
+
+
+@pytest.fixture(scope="module")
+def dae():
+    model = load("dae_lag")
+    record = simulate(model, seed=0)
+    return model, record, refine_output_error(model, record, _off(model.true_parameters())), _bound(model, record)
+
+
+def test_friction_reaches_the_cramer_rao_bound(friction):
+    model, record, res, cr = friction
+    assert isinstance(res, Refinement) and res.success, res.message
+    true = model.true_parameters()
+    for p, v in true.items():
+        assert abs(res.estimates[p] - v) < 4 * cr[p], (p, res.estimates[p], cr[p])
+    # the bound of the issue: alpha 0.07 %, b1 0.017 % (one standard deviation)
+    assert cr["alpha"] / true["alpha"] == pytest.approx(7e-4, rel=0.15)
+    assert cr["b1"] / true["b1"] == pytest.approx(1.7e-4, rel=0.15)
+    for y, r in res.rms.items():
+        assert 0.9 < r < 1.1, (y, r)
+    assert set(res.initial_states) == {"i", "w1", "w2"}
+    assert res.inputs == {"U": "levels"}
+    for y, s in res.noise.items():  # the robust noise estimate vs the simulated noise level
+        assert s == pytest.approx(record.meta["noise_sigma"][y], rel=0.1)
+
+
+def test_dae_with_an_implicit_algebraic_block(dae):
+    model, record, res, cr = dae
+    from rpinn.elimination.simulation.compile import compile_model
+    assert any(b.method == "newton" for b in compile_model(model).blocks)  # F is solved by Newton
+    assert res.success, res.message
+    for p, v in model.true_parameters().items():
+        assert abs(res.estimates[p] - v) < 4 * cr[p], (p, res.estimates[p], cr[p])
+    assert set(res.initial_states) == {"x", "der(x)"}   # the derivative state is estimated too
+    assert all(0.9 < r < 1.1 for r in res.rms.values()), res.rms
+
+
+@pytest.mark.parametrize("case", ["friction", "dae"])
+def test_std_errors_agree_with_the_cramer_rao_bound(case, request):
+    model, _, res, cr = request.getfixturevalue(case)
+    for name, s in res.std_errors.items():
+        assert 0.5 < s / cr[name] < 2.0, (name, s, cr[name])
+    cov = np.array([[res.covariance[a][b] for b in res.std_errors] for a in res.std_errors])
+    assert np.allclose(cov, cov.T) and np.all(np.linalg.eigvalsh(cov) > 0)
+
+
+def test_std_errors_agree_with_the_spread_over_seeds():
+    """Errors divided by their own standard errors: root mean square ≈ 1 over seeds and parameters."""
+    model = load("dae_lag")
+    true = model.true_parameters()
+    z = []
+    for seed in range(6):
+        rec = simulate(model, seed=seed, t_end=6.0)
+        res = refine_output_error(model, rec, true)
+        assert res.success, res.message
+        z += [(res.estimates[p] - v) / res.std_errors[p] for p, v in true.items()]
+    spread = math.sqrt(np.mean(np.square(z)))
+    assert 0.5 < spread < 2.0, z
+
+
+def test_model_mismatch_shows_in_the_rms():
+    """Data from the linear contact law, refined with the squared law: the outputs are not explained."""
+    model = load("friction")
+    record = simulate(load("friction_linear"), seed=0)
+    res = refine_output_error(model, record, model.true_parameters(), seconds=8.0)
+    assert max(res.rms.values()) > 1.5, res.rms
+
+
+def test_budget_exhaustion_returns_the_best_point():
+    model = load("dae_lag")
+    record = simulate(model, seed=0)
+    start = _off(model.true_parameters())
+    res = refine_output_error(model, record, start, seconds=1e-4)
+    assert res.success is False and "budget" in res.message
+    assert all(math.isfinite(v) for v in res.estimates.values())
+    json.dumps(res.to_dict(), allow_nan=False)
+
+
+def test_a_start_that_does_not_simulate_is_not_an_error():
+    """w2(0) = 1000 makes the slip negative and the squared law blow up at once."""
+    model = load("friction")
+    record = simulate(model, seed=0)
+    res = refine_output_error(model, record, model.true_parameters(), initial_states={"w2": 1000.0}, seconds=8.0)
+    assert "does not simulate" in res.message
+    assert res.initial_states["w2"] < 1.0 and all(r < 1.1 for r in res.rms.values())
+
+
+def test_free_subset_and_json(dae):
+    model, record, _, _ = dae
+    start = _off(model.true_parameters())
+    res = refine_output_error(model, record, start, free=["k"])
+    assert res.free == ("k",) and set(res.std_errors) == {"k", "x", "der(x)"}
+    assert res.estimates["d"] == start["d"] and res.estimates["c"] == start["c"]
+    d = json.loads(json.dumps(res.to_dict(), allow_nan=False))
+    assert d["estimates"]["k"] == res.estimates["k"] and d["inputs"] == {"u": "levels"}
+
+
+def test_unidentifiable_directions_get_infinite_std_errors():
+    """No input and a zero initial state: the outputs stay zero whatever alpha and b1 are."""
+    model = load("friction")
+    record = simulate(model, seed=0, inputs={"U": 0.0}, t_end=0.2)
+    res = refine_output_error(model, record, model.true_parameters(), estimate_initial=False,
+                              initial_states={"i": 0.0, "w1": 0.0, "w2": 0.0})
+    assert res.std_errors == {"alpha": math.inf, "b1": math.inf}
+    assert res.to_dict()["std_errors"] == {"alpha": None, "b1": None}
+
+
+def test_input_reconstruction_from_samples():
+    rng = np.random.default_rng(0)
+    t = np.arange(400) * 0.01
+    clean = np.where(t < 2.0, 1.0, 3.0)
+    noisy = clean + 0.01 * rng.standard_normal(t.size)
+    s, how = input_signal("u", t, noisy, [2.0])
+    assert how == "levels" and s.piecewise_constant and np.max(np.abs(s.values - clean)) < 0.005
+    ramp = t + np.where(t < 2.0, 0.0, 1.0)   # jumps, but not constant between them: held samples
+    s, how = input_signal("u", t, ramp, [2.0])
+    assert how == "hold" and np.array_equal(s.values, ramp)
+    s, how = input_signal("u", t, np.sin(t), [])
+    assert how == "linear" and not s.piecewise_constant and s.mid[0] == pytest.approx(0.5 * math.sin(0.01))
