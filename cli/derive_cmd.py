@@ -22,7 +22,7 @@ from rpinn.elimination.methods import REGISTRY
 @click.option("--check", is_flag=True, help="Verify every ARR numerically on random model trajectories.")
 def derive(system, method, msos, whole_model, fmt, output, budget_seconds, check):
     """Derive ARRs of SYSTEM by eliminating its unmeasured variables."""
-    from rpinn.cli.common import load_system, write_output
+    from rpinn.cli.options import load_system, write_output
     from rpinn.elimination.derive import derive as run
     from rpinn.elimination.methods import Budget
     from rpinn.elimination.arr import render

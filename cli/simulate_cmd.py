@@ -22,7 +22,7 @@ import click
               help="Inject a step fault, e.g. f1=0.5@0.5 (repeatable).")
 def simulate(system, output, seed, t_end, dt, solver, snr_db, with_states, faults):
     """Simulate SYSTEM (a YAML path or a bundled name) with the defaults of its simulation: section."""
-    from rpinn.cli.common import load_system
+    from rpinn.cli.options import load_system
     from rpinn.elimination.simulation import parse_fault, simulate as run
 
     model = load_system(system)

@@ -5,7 +5,7 @@ import json
 
 import click
 
-from rpinn.cli.common import load_system, write_output
+from rpinn.cli.options import load_system, write_output
 
 
 def _jets(orders: dict[str, int]) -> str:

@@ -29,7 +29,7 @@ def verify(system, relation, budget_seconds, seed, points):
     is not. The decision is exact (reduction by the characteristic set of the
     whole model), cross-checked numerically.
     """
-    from rpinn.cli.common import load_system
+    from rpinn.cli.options import load_system
     from rpinn.elimination.methods.base import Budget
     from rpinn.elimination.verify import verify as run
 

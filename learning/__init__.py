@@ -4,6 +4,7 @@ Entry point: :func:`fit` (``fit(bundle, data, config) -> FitResult``).
 """
 from .config import FitConfig, paper
 from .fit import fit
+from .pipeline import fit_model
 from .result import FitResult
 
-__all__ = ["FitConfig", "FitResult", "fit", "paper"]
+__all__ = ["FitConfig", "FitResult", "fit", "fit_model", "paper"]

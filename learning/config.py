@@ -117,6 +117,36 @@ class FitConfig:
         d["hidden"] = list(self.hidden)
         return d
 
+    @classmethod
+    def from_file(cls, path: str, base: "FitConfig | None" = None) -> "FitConfig":
+        """The fields of a JSON object file over ``base`` (default ``FitConfig()``; e.g. ``paper()``).
+
+        Raises
+        ------
+        TrainingError
+            Unreadable file, invalid JSON, or keys that are not fields (naming them and the fields).
+        """
+        import json
+        from dataclasses import fields
+
+        try:
+            with open(path) as fh:
+                raw = json.load(fh)
+        except OSError as exc:
+            raise TrainingError(f"cannot read the configuration: {exc.strerror}", file=str(path),
+                                fix="check the path") from None
+        except json.JSONDecodeError as exc:
+            raise TrainingError(f"invalid JSON: {exc.msg} at line {exc.lineno}", file=str(path),
+                                fix="write a JSON object of FitConfig fields") from None
+        known = {f.name for f in fields(cls)}
+        if not isinstance(raw, dict) or set(raw) - known:
+            bad = sorted(set(raw) - known) if isinstance(raw, dict) else raw
+            raise TrainingError(f"unknown configuration keys {bad}", file=str(path),
+                                fix=f"use fields of FitConfig: {', '.join(sorted(known))}")
+        if "hidden" in raw:
+            raw["hidden"] = tuple(raw["hidden"])
+        return replace(base if base is not None else cls(), **raw)
+
 
 def paper(**overrides) -> FitConfig:
     """The seed paper's recipe as printed (Sec. IV).

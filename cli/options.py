@@ -1,0 +1,194 @@
+"""Shared pieces of the commands: click options, and turning their values into library objects.
+
+Commands import from here and from the library only (never from each other).
+Everything raised is an :class:`~rpinn.elimination.arr.RpinnError`, which
+``rpinn.cli.main`` prints as one line.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from rpinn.elimination.arr import DataError, FormatError
+
+system_argument = click.argument("system")
+
+
+def apply(options):
+    """A decorator applying a list of click decorators in the order listed (first = first in --help)."""
+    def decorate(fn):
+        for o in reversed(options):
+            fn = o(fn)
+        return fn
+    return decorate
+
+
+# -- files --------------------------------------------------------------------------------------
+
+def check_output(ctx, param, value):
+    """Click callback: reject an output file whose folder is missing before any work is done."""
+    if value:
+        folder = Path(value).parent
+        if not folder.is_dir():
+            raise DataError(f"the folder {str(folder)!r} of {param.opts[-1]} does not exist", file=value,
+                            fix=f"create it first (mkdir -p {folder}) or give another path")
+    return value
+
+
+def output_option(help: str, *names: str, required: bool = False):
+    """``-o/--output FILE`` (or ``names``), its folder checked before the command runs."""
+    names = names or ("-o", "--output")
+    return click.option(*names, type=click.Path(dir_okay=False), default=None, required=required,
+                        callback=check_output, help=help)
+
+
+def write_output(text: str, output: str | None, what: str = "the output") -> None:
+    """Write ``text`` to the file ``output``, or to stdout when it is None."""
+    if not output:
+        click.echo(text, nl=not text.endswith("\n"))
+        return
+    try:
+        Path(output).write_text(text)
+    except OSError as exc:
+        raise DataError(f"cannot write {what} ({exc.strerror or exc})", file=output,
+                        fix="give a writable path") from None
+
+
+def load_system(system: str):
+    """A model from a YAML path or a bundled name."""
+    from rpinn.systems import load
+    return load(system)
+
+
+def load_source(system: str):
+    """An ARR bundle (``*.json``, from ``rpinn derive --format json``) or a model."""
+    if system.endswith(".json"):
+        from rpinn.elimination.arr import ArrBundle
+        return ArrBundle.read(system)
+    return load_system(system)
+
+
+# -- residuals and export ------------------------------------------------------------------------
+
+def split_names(values) -> list[str] | None:
+    out = [n.strip() for v in values for n in v.split(",") if n.strip()]
+    return out or None
+
+
+def parse_params(pairs, params_path) -> dict[str, float]:
+    """``--params result.json`` then ``--param NAME=VALUE`` (the latter wins)."""
+    from rpinn.elimination.fdi.residuals import parameters_from_result
+    out = parameters_from_result(params_path) if params_path else {}
+    for p in pairs:
+        name, eq, value = p.partition("=")
+        try:
+            if not eq or not name.strip():
+                raise ValueError
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise FormatError(f"cannot read --param {p!r}", where="--param", fix="write NAME=VALUE, e.g. alpha=200") from None
+    return out
+
+
+def bundle_of(model, bundle_path: str | None, method: str | None):
+    """The ARR bundle: read from ``--bundle`` (and checked against the model) or derived from the model."""
+    from rpinn.elimination.arr import ArrBundle
+    if bundle_path:
+        bundle = ArrBundle.read(bundle_path)
+        if bundle.system != model.name:
+            raise FormatError(f"bundle is for system {bundle.system!r}, the model is {model.name!r}",
+                              file=bundle_path, fix="derive the bundle from this model")
+        return bundle
+    try:
+        return model.derive(method)
+    except ImportError:
+        raise FormatError("ARR derivation is not available in this installation", where="--bundle",
+                          fix="pass --bundle FILE written by `rpinn derive --format json`") from None
+
+
+def generator(model, *, bundle_path, method, arrs, param, params_path, differentiator, window, degree, **_rule):
+    """The residual generator the FDI options describe (the threshold rule options are ignored here)."""
+    from rpinn.elimination.fdi.differentiators import make_differentiator
+    from rpinn.elimination.fdi.residuals import ResidualGenerator
+    bundle = bundle_of(model, bundle_path, method)
+    opts = {}
+    if differentiator == "savgol":
+        opts = {"window": window, "degree": degree}
+    elif window is not None or degree is not None:
+        raise DataError("--window/--degree apply to the savgol differentiator only", where="--differentiator",
+                        fix="drop them, or use --differentiator savgol")
+    return ResidualGenerator(bundle, parse_params(param, params_path), arrs=split_names(arrs),
+                             differentiator=make_differentiator(differentiator, **opts))
+
+
+def rule(options: dict) -> dict:
+    """The threshold rule given on the command line (quantile, margin, persistence; unset ones left out)."""
+    return {k: options[k] for k in ("quantile", "margin", "persistence") if options.get(k) is not None}
+
+
+def fdi_options(fn):
+    """Options shared by `residuals` and `export`: the bundle, parameters, differentiator, threshold rule."""
+    from rpinn.elimination.fdi.differentiators import REGISTRY
+    return apply([
+        click.option("--bundle", "bundle_path", type=click.Path(dir_okay=False), default=None,
+                     help="ARR bundle JSON (`rpinn derive --format json`); default: derive from SYSTEM."),
+        click.option("--method", default=None, help="Elimination method when deriving (default: rpinn's default)."),
+        click.option("--arrs", multiple=True, help="ARRs to use (repeat or comma-separate; default all)."),
+        click.option("--param", multiple=True, help="Parameter value NAME=VALUE (repeatable)."),
+        click.option("--params", "params_path", type=click.Path(dir_okay=False), default=None,
+                     help="Parameter values from a `rpinn learn` result.json (default: the model's true values)."),
+        click.option("--differentiator", type=click.Choice(sorted(n for n in REGISTRY if n != "given")),
+                     default="savgol", show_default=True, help="How signal derivatives are estimated."),
+        click.option("--window", type=int, default=None,
+                     help="Savitzky-Golay window in samples (odd; default 4 % of the record)."),
+        click.option("--degree", type=int, default=None,
+                     help="Savitzky-Golay polynomial degree (default: highest order needed, at least 2)."),
+        click.option("--quantile", type=float, default=None, help="Threshold quantile of |residual statistic| on fault-free data (0.999)."),
+        click.option("--margin", type=float, default=None, help="Threshold margin factor (2)."),
+        click.option("--persistence", type=int, default=None, help="Samples in a row above threshold to alarm (1)."),
+    ])(fn)
+
+
+calibrate_option = click.option("--calibrate", "nominal_path", type=click.Path(dir_okay=False), default=None,
+                                help="Fault-free record for the thresholds (default: the first 25 % of --data, "
+                                     "declared fault-free).")
+
+
+# -- learn -------------------------------------------------------------------------------------
+
+#: FitConfig fields that `learn` sets from options of the same name (unset ones left to the configuration).
+FIT_FIELDS = ("method", "arrs", "epochs", "device", "engine", "dtype", "threads", "max_seconds", "continuity")
+
+fit_options = apply([
+    click.option("--method", type=click.Choice(["rpinn", "state-pinn"]), default="rpinn", show_default=True,
+                 help="rpinn: fit the ARRs (states eliminated); state-pinn: the classic PINN baseline with a network for every state."),
+    click.option("--arrs", default=None, help="Comma-separated ARR names (default: automatic selection)."),
+    click.option("--epochs", type=int, default=None, help="Adam epochs of the joint stage."),
+    click.option("--device", default="cpu", show_default=True, help="cpu or cuda."),
+    click.option("--paper", is_flag=True, help="The seed paper's configuration as printed."),
+    click.option("--engine", type=click.Choice(["taylor", "autograd"]), default=None, help="Derivative engine."),
+    click.option("--dtype", type=click.Choice(["float32", "float64"]), default=None,
+                 help="Floating-point precision of the networks and residuals (default from the configuration)."),
+    click.option("--threads", type=int, default=None, help="torch intra-op threads (default 1)."),
+    click.option("--max-seconds", type=float, default=None, help="Training time budget."),
+    click.option("--continuity", type=click.Choice(["none", "values", "structural"]), default=None,
+                 help="Join neighbouring segments where the signals are continuous (default none; state-pinn "
+                      "joins its states for values or structural; docs/learning.md)."),
+    click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
+                 help="JSON file of FitConfig fields (docs/learning.md); command-line options win."),
+])
+
+
+def fit_config(*, config_path, paper, seed, **options):
+    """The FitConfig: the defaults (or the paper's), then the --config file, then the options given."""
+    from dataclasses import replace
+
+    from rpinn.learning import FitConfig
+    from rpinn.learning import paper as paper_config
+    base = paper_config() if paper else FitConfig()
+    config = FitConfig.from_file(config_path, base=base) if config_path else base
+    arrs = options.get("arrs")
+    options["arrs"] = [a.strip() for a in arrs.split(",") if a.strip()] if arrs else None
+    given = {k: options[k] for k in FIT_FIELDS if options.get(k) is not None}
+    return replace(config, seed=seed, **given).validate()
