@@ -61,6 +61,9 @@ class ArrBundle:
     constants: dict[str, float]
     arrs: list[Arr]
     model: dict[str, Any] | None = None
+    #: structural identifiability of the parameters (``rpinn.elimination.identifiability``), or
+    #: ``{"error": ...}`` when it could not be computed; None when not computed
+    identifiability: dict[str, Any] | None = None
 
     def signal_names(self, role: str | None = None) -> list[str]:
         return [s["name"] for s in self.signals if role is None or s["role"] == role]
@@ -77,6 +80,8 @@ class ArrBundle:
              "arrs": [a.to_dict() for a in self.arrs]}
         if self.model is not None:
             d["model"] = self.model
+        if self.identifiability is not None:
+            d["identifiability"] = self.identifiability
         return d
 
     def to_json(self) -> str:
@@ -91,7 +96,7 @@ class ArrBundle:
                     text=a.get("text", "")) for a in d["arrs"]]
         return cls(system=d["system"], method=d["method"], signals=list(d["signals"]),
                    parameters=list(d["parameters"]), constants=dict(d["constants"]), arrs=arrs,
-                   model=d.get("model"))
+                   model=d.get("model"), identifiability=d.get("identifiability"))
 
     @classmethod
     def from_json(cls, text: str, *, file: str | None = None) -> "ArrBundle":
@@ -162,6 +167,15 @@ def validate_bundle(d: Any) -> None:
             if c not in consts:
                 raise FormatError(f"ARR {name} uses constant {c!r} with no value in constants",
                                   where=f"arrs.{name}", fix="add its value to constants")
+    ident = d.get("identifiability")
+    if ident is not None:
+        if not isinstance(ident, dict) or not ("error" in ident or isinstance(ident.get("parameters"), dict)):
+            raise FormatError("bad identifiability section (want {parameters: {...}, combinations: [...]} "
+                              "or {error: ...})", where="identifiability", fix="regenerate the bundle")
+        for name, v in ident.get("parameters", {}).items():
+            if not isinstance(v, dict) or v.get("status") not in ("globally", "locally", "non"):
+                raise FormatError(f"bad identifiability status for {name!r}", where=f"identifiability.{name}",
+                                  fix="status is globally, locally or non")
     model = d.get("model")
     if model is not None:
         if not isinstance(model, dict) or not isinstance(model.get("equations"), list):
