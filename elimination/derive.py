@@ -200,6 +200,9 @@ def derive(model: Model | str | Path, method: str | EliminationMethod | None = N
     bundle = A.ArrBundle(system=model.name, method=chosen.name, signals=_signals(model),
                          parameters=_parameters(model), constants={k: float(v) for k, v in model.constants.items()},
                          arrs=arrs, model=model_section(model))
+    if mso is None and not whole_model:  # never fails the derivation: {"error": ...} instead
+        from .identifiability import attach
+        bundle.identifiability = attach(model, bundle)
     if check:
         from .check import check_bundle
         for name, res in check_bundle(model, bundle).items():
