@@ -92,25 +92,42 @@ def _trajectory_point(model, run, k, top):
     return vals
 
 
+def _helper_symbols(model, vals):
+    """Jet and constant values keyed by the symbols of ``helpers.ast_to_sympy``."""
+    import sympy as sp
+
+    from rpinn.elimination.jets import split
+    out = {}
+    for sym, v in vals.items():
+        name, k = split(sym)
+        if name in model.parameters:
+            out[sp.Symbol(f"par_{name}")] = v
+        elif name in model.constants:
+            out[sp.Symbol(f"const_{name}")] = v
+        else:
+            out[sp.Symbol(f"{name}_{k}")] = v
+    return out
+
+
 @pytest.mark.parametrize("name", ZOO)
 def test_zoo_arrs_vanish_on_the_simulated_trajectory(name):
     import sympy as sp
 
-    from helpers import ALL_METHODS, golden
-    from rpinn.elimination.check import expr_of
-    from rpinn.elimination.jets import constant, jet
+    from helpers import ALL_METHODS, ast_to_sympy, golden
+    from rpinn.elimination.jets import jet
     from rpinn.elimination.simulation import simulate
 
     model = load(name)
     run = simulate(model, snr_db=None)
     arrs = [(m, a) for m in ALL_METHODS for a in golden(name, m)["arrs"]]
-    exprs = [(m, a["name"], sp.expand(expr_of(a["expr"]))) for m, a in arrs]
+    exprs = [(m, a["name"], sp.expand(ast_to_sympy(a["expr"]))) for m, a in arrs]
     top = max(max(a.get("orders", {}).values(), default=0) for _, a in arrs)
     n = len(run.t)
     for k in (n // 3, (2 * n) // 3):
-        vals = _trajectory_point(model, run, k, top)
+        point = _trajectory_point(model, run, k, top)
         for y in model.outputs:   # the jets start on the simulated outputs
-            assert abs(float(vals[jet(y, 0)]) - run.clean[y][k]) <= 1e-9 * (1 + abs(run.clean[y][k]))
+            assert abs(float(point[jet(y, 0)]) - run.clean[y][k]) <= 1e-9 * (1 + abs(run.clean[y][k]))
+        vals = _helper_symbols(model, point)
         for method, arr, expr in exprs:
             terms = [t.xreplace(vals) for t in sp.Add.make_args(expr)]
             scale = sum(abs(t) for t in terms)
@@ -118,8 +135,8 @@ def test_zoo_arrs_vanish_on_the_simulated_trajectory(name):
             assert abs(sp.Add(*terms)) / scale < 1e-12, f"{name}/{method}/{arr} at t = {run.t[k]}"
         # the check can fail: one parameter 1 % off leaves a residual far above rounding
         for method, arr, expr in exprs[:1]:
-            p = sorted(s.name for s in expr.free_symbols if s.name in model.parameters)[0]
+            p = sorted(str(s)[4:] for s in expr.free_symbols if str(s).startswith("par_"))[0]
             moved = dict(vals)
-            moved[constant(p)] = vals[constant(p)] * sp.Float("1.01", DIGITS)
+            moved[sp.Symbol(f"par_{p}")] = vals[sp.Symbol(f"par_{p}")] * sp.Float("1.01", DIGITS)
             terms = [t.xreplace(moved) for t in sp.Add.make_args(expr)]
             assert abs(sp.Add(*terms)) / sum(abs(t) for t in terms) > 1e-8, f"{name}/{arr}: insensitive to {p}"
