@@ -20,7 +20,8 @@ def render_text(d: dict) -> str:
 
 @click.command()
 @click.argument("system")
-@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,
+              help="text: one line per parameter; json: the identifiability section.")
 @click.option("--arrs", is_flag=True, help="Use the MSO ARRs instead of the whole model's io-equations.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random points.")
 def identifiability(system, fmt, arrs, seed):

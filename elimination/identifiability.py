@@ -299,7 +299,7 @@ def assess(model, bundle: A.ArrBundle | None = None, *, whole_model: bool = True
         if not in_arrs[n]:
             st, how = "non", "appears in no relation"
         elif not local[i]:
-            st, how = "non", f"Jacobian rank {rank} unchanged without its column"
+            st, how = "non", f"not even locally: the Jacobian rank ({rank}) is the same without its column"
         elif i in proved:
             st, how = "globally", proved[i]
         else:
@@ -310,14 +310,15 @@ def assess(model, bundle: A.ArrBundle | None = None, *, whole_model: bool = True
             if g:
                 st, how = "globally", "Groebner basis of the coefficient fibre at a random point fixes it"
             elif g is False:
-                st, how = "locally", "Jacobian rank; not globally: several values on the coefficient fibre (Groebner)"
+                st, how = "locally", ("Jacobian rank drops without its column; not globally: several values on the "
+                                      "coefficient fibre (Groebner)")
             else:
                 st, how = "locally", "Jacobian rank drops without its column; global not tested"
         params[n] = {"status": st, "proved": how, "in_arrs": in_arrs[n]}
     glob = {i for i, n in enumerate(names) if params[n]["status"] == "globally"}
     # combinations: greedy transcendence basis over the proved-global parameters
     cands: list[Ratio] = []
-    for e in _symmetries(rows_at, names, gens, points) if rank < len(gens) else []:
+    for e in _symmetries(rows_at, names, gens, points) if 0 < rank < len(gens) else []:
         e = _orient([0 if i in glob else x for i, x in enumerate(e)])
         if not any(e):
             continue
