@@ -5,12 +5,23 @@ to the signal jets (numeric, and any common factor in parameters/constants,
 which are non-zero generically) removed; positive leading coefficient in a
 fixed monomial order: jets sorted by (signal, order), then parameters and
 constants by name.
+
+:func:`canonical` is the definition (sympy, any expression);
+:func:`canonical_of` is its fast path for a polynomial already held in a FLINT
+:class:`~rpinn.elimination.ring.Ring` (every elimination method ends there),
+tested equal to it in ``tests/elimination/test_canonical.py``.
+
+>>> from rpinn.elimination.jets import constant, jet
+>>> canonical(-2 * constant("L") * jet("y", 1) + 4 * constant("L") * jet("u"), {"y", "u"})
+2*u - y'
 """
 from __future__ import annotations
 
 import sympy as sp
 
 from .jets import split
+
+__all__ = ["canonical", "canonical_of", "ordered_symbols", "same_up_to_factor"]
 
 
 def _jet_key(s: sp.Symbol, signals: frozenset[str]) -> tuple:
@@ -68,3 +79,35 @@ def same_up_to_factor(a: sp.Expr, b: sp.Expr, signals: frozenset[str] | set[str]
         return ca == cb
     q = sp.cancel(ca / cb)
     return all(_jet_key(s, frozenset(signals))[0] == 1 for s in q.free_symbols) and q != 0
+
+
+def canonical_of(ring, poly, signals: frozenset[str] | set[str] | None = None) -> sp.Expr:
+    """:func:`canonical` of the FLINT polynomial ``poly`` of ``ring``, computed on FLINT.
+
+    Valid for a polynomial without a factor free of signal jets (an essential
+    part, or a :class:`~rpinn.elimination.ring.JetRing` polynomial whose
+    content over the coefficients was removed): then the content with respect
+    to the jets is an integer, and the canonical form is the integer-primitive
+    polynomial whose leading coefficient is positive in the lex order of
+    :func:`ordered_symbols`.
+
+    Parameters
+    ----------
+    ring : Ring
+    poly : flint.fmpz_mpoly
+    signals : set of str, optional
+        Names of time-varying variables (default: ``ring.signals``).
+    """
+    from .ring import Ring, primitive
+
+    signals = frozenset(ring.signals if signals is None else signals)
+    expr_syms = [ring.symbols[i] for i in sorted(ring.support(poly))]
+    probe = sp.Add(*expr_syms) if expr_syms else sp.Integer(0)
+    order = ordered_symbols(probe, signals)
+    target = Ring(order)
+    pos = [ring.index[s] for s in order]
+    d = {}
+    for monom, c in zip(poly.monoms(), poly.coeffs()):
+        d[tuple(int(monom[i]) for i in pos)] = c
+    q = primitive(target.ctx.from_dict(d)) if d else target.zero()
+    return target.to_sympy(q)

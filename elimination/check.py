@@ -13,7 +13,8 @@ it vanishes to ~1e-45 relative to the size of its terms. A relation that only
 *looks* right (wrong sign, wrong parameter) is of order one there.
 
 The point values are exact (sympy ``Rational``) wherever the model allows, so
-the test is decisive, not a tolerance game.
+the test is decisive, not a tolerance game. The points come from the one
+sampler of jet points, :mod:`rpinn.elimination.sampling`.
 
 References
 ----------
@@ -22,14 +23,15 @@ view of the paper, Section III-A, eqs. (2)–(8).
 """
 from __future__ import annotations
 
-import random
 from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .arr import EliminationError
-from .jets import constant, jet, jets_in, prolong
+from .jets import constant, jet, jets_in
 from .model import Model
+from .sampling import sample_jets
+
+__all__ = ["ZERO", "PERTURB", "CheckResult", "vanishes", "check_bundle", "evaluate", "is_zero", "relative"]
 
 #: relative size below which a value counts as zero (50-digit samples)
 ZERO = 1e-25
@@ -62,124 +64,7 @@ class CheckResult:
         return self.holds and all(self.sensitive.values())
 
 
-def _draw(rng: random.Random) -> sp.Rational:
-    """A non-zero rational of moderate size with a small denominator."""
-    return rng.choice((-1, 1)) * sp.Rational(rng.randint(1, 60), rng.randint(1, 9))
-
-
-def _parameter_value(rng: random.Random, base: float | None) -> sp.Rational:
-    if not base:
-        return sp.Rational(rng.randint(1, 60), rng.randint(1, 9))
-    return sp.Rational(str(base)) * sp.Rational(rng.randint(60, 140), 100)
-
-
-def _solve_level(eqs: list[sp.Expr], unknowns: list[sp.Symbol], rng: random.Random, level: int,
-                 model: Model) -> dict[sp.Symbol, sp.Expr]:
-    """Values of ``unknowns`` satisfying the polynomial equations ``eqs``."""
-    fail = EliminationError(
-        f"cannot compute the trajectory jets of order {level}: the model equations do not determine "
-        f"{', '.join(s.name for s in unknowns)} at a random point", where=f"model {model.name}",
-        fix="the numeric check needs a semi-explicit index-1 DAE: one derivative equation per state and "
-            "algebraic equations that determine the algebraic variables")
-    if len(eqs) != len(unknowns):
-        raise fail
-    linear = all(sp.Poly(e, *unknowns).total_degree() <= 1 for e in eqs if e != 0)
-    if linear:
-        A, b = sp.linear_eq_to_matrix(eqs, unknowns)
-        if A.det() == 0:
-            raise fail
-        sol = A.LUsolve(b)
-        return {u: (v if v.is_Rational else sp.N(sp.expand(v), 50)) for u, v in zip(unknowns, sol)}
-    for attempt in range(12):
-        start = [_draw(rng) + (sp.I * _draw(rng) if attempt >= 6 else 0) for _ in unknowns]
-        try:
-            sol = sp.nsolve(eqs, unknowns, start, prec=50, verify=True)
-        except (ValueError, ZeroDivisionError, TypeError):
-            continue
-        return {u: sp.N(sol[i], 50) for i, u in enumerate(unknowns)}
-    raise fail
-
-
-_PROLONGED: dict[int, tuple[Model, int, dict]] = {}
-
-
-def _prolonged(model: Model, top: int) -> dict[str, list[sp.Expr]]:
-    """``D^k residual(e)`` for k <= top, cached per model object (small LRU)."""
-    hit = _PROLONGED.get(id(model))
-    if hit is not None and hit[0] is model and hit[1] >= top:
-        return hit[2]
-    ders = {e.name: prolong(e.residual, model.signals, top) for e in model.equations}
-    if len(_PROLONGED) >= 8:
-        _PROLONGED.pop(next(iter(_PROLONGED)))
-    _PROLONGED[id(model)] = (model, top, ders)
-    return ders
-
-
-def free_algebraic(model: Model) -> tuple[str, ...]:
-    """Algebraic variables that no algebraic equation determines (hidden inputs, e.g. an unmeasured inflow).
-
-    The algebraic variables left unmatched by a maximum matching with the
-    model's algebraic equations; :func:`sample_jets` draws their jets at
-    random, like inputs.
-    """
-    import networkx as nx
-
-    alg = [e for e in model.equations if e.kind == "algebraic"]
-    G = nx.Graph()
-    G.add_nodes_from(("z", z) for z in model.algebraic)
-    G.add_nodes_from(("e", e.name) for e in alg)
-    for e in alg:
-        for z in model.variables_of(e.name):
-            if z in model.algebraic:
-                G.add_edge(("e", e.name), ("z", z))
-    matching = nx.bipartite.hopcroft_karp_matching(G, top_nodes=[("z", z) for z in model.algebraic])
-    return tuple(z for z in model.algebraic if ("z", z) not in matching)
-
-
-def sample_jets(model: Model, orders: dict[str, int], seed: int = 0) -> dict[sp.Symbol, sp.Expr]:
-    """A random point of the model's jet space, consistent with the model.
-
-    Parameters
-    ----------
-    model : Model
-    orders : dict
-        Highest derivative order needed of each signal (outputs, inputs or
-        unknowns) — e.g. an ARR's ``orders``.
-    seed : int
-        Seeds the draw of parameters, states and input jets.
-
-    Returns
-    -------
-    dict
-        ``Symbol -> value`` for every parameter and constant symbol and every
-        jet of every signal up to the needed order (states one order more).
-        Values are exact rationals unless an algebraic equation had to be
-        solved numerically (then 50-digit sympy Floats). Algebraic variables
-        that no algebraic equation determines (:func:`free_algebraic`) are
-        drawn at random like inputs.
-    """
-    rng = random.Random(seed)
-    top = max(orders.values(), default=0)
-    vals: dict[sp.Symbol, sp.Expr] = dict(model.constant_values())
-    for name, p in model.parameters.items():
-        vals[constant(name)] = _parameter_value(rng, p.true if p.true is not None else p.guess)
-    for s in model.states:
-        vals[jet(s, 0)] = _draw(rng)
-    free = free_algebraic(model)
-    for u in model.inputs + free:
-        for k in range(top + 2):
-            vals[jet(u, k)] = _draw(rng)
-    ders = _prolonged(model, top)
-    determined = [z for z in model.algebraic if z not in free]
-    for level in range(top + 1):
-        unknowns = ([jet(s, level + 1) for s in model.states] + [jet(z, level) for z in determined]
-                    + [jet(y, level) for y in model.outputs])
-        eqs = [sp.expand(ders[e.name][level].xreplace(vals)) for e in model.equations]
-        vals.update(_solve_level(eqs, unknowns, rng, level, model))
-    return vals
-
-
-def _evaluate(expr_terms: tuple[sp.Expr, ...], vals: dict) -> tuple[bool, float]:
+def evaluate(expr_terms: tuple[sp.Expr, ...], vals: dict) -> tuple[bool, float]:
     """``(is zero, |Σ terms| / Σ |terms|)`` at ``vals``.
 
     With exact rational values "zero" is exact; with 50-digit values it is a
@@ -196,13 +81,13 @@ def _evaluate(expr_terms: tuple[sp.Expr, ...], vals: dict) -> tuple[bool, float]
     return rel <= ZERO, rel
 
 
-def _relative(expr_terms: tuple[sp.Expr, ...], vals: dict) -> float:
+def relative(expr_terms: tuple[sp.Expr, ...], vals: dict) -> float:
     """Relative size of the relation at ``vals`` (0.0 exactly when it vanishes exactly)."""
-    return _evaluate(expr_terms, vals)[1]
+    return evaluate(expr_terms, vals)[1]
 
 
-def _is_zero(expr_terms: tuple[sp.Expr, ...], vals: dict) -> bool:
-    return _evaluate(expr_terms, vals)[0]
+def is_zero(expr_terms: tuple[sp.Expr, ...], vals: dict) -> bool:
+    return evaluate(expr_terms, vals)[0]
 
 
 def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> CheckResult:
@@ -229,7 +114,7 @@ def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> 
     sensitive = {p: False for p in params}
     for i in range(points):
         vals = sample_jets(model, orders, seed + i)
-        zero, rel = _evaluate(terms, vals)
+        zero, rel = evaluate(terms, vals)
         residuals.append(rel)
         zeros.append(zero)
         holds = holds and zero
@@ -242,20 +127,13 @@ def vanishes(model: Model, expr: sp.Expr, *, seed: int = 0, points: int = 3) -> 
             if not sensitive[p]:
                 moved = dict(vals)
                 moved[constant(p)] = vals[constant(p)] * (1 + PERTURB)
-                sensitive[p] = not _is_zero(terms, moved)
+                sensitive[p] = not is_zero(terms, moved)
     return CheckResult(holds=holds, residuals=tuple(residuals),
                        sensitive=sensitive, witness=witness, zero=tuple(zeros))
 
 
-def expr_of(node: dict) -> sp.Expr:
-    """sympy expression of an AST node (``sig``/``var`` leaves become jet symbols)."""
-    from .arr import fold
-
-    return fold(node, num=lambda f: sp.Rational(f.numerator, f.denominator), sig=jet, var=jet,
-                par=constant, const=constant, add=lambda a: sp.Add(*a), mul=lambda a: sp.Mul(*a),
-                pow=lambda b, n: b ** n)
-
-
 def check_bundle(model: Model, bundle, *, seed: int = 0, points: int = 3) -> dict[str, CheckResult]:
     """:func:`vanishes` for every ARR of a bundle, by ARR name."""
-    return {a.name: vanishes(model, expr_of(a.expr), seed=seed, points=points) for a in bundle.arrs}
+    from .bridge import to_sympy
+
+    return {a.name: vanishes(model, to_sympy(a.expr), seed=seed, points=points) for a in bundle.arrs}

@@ -10,112 +10,17 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-import sympy as sp
 
 from . import arr as A
 from .arr import EliminationError, StructuralError
-from .methods import REGISTRY, Budget, EliminationMethod, EliminationProblem
-from .methods._system import relation_size
+from .bridge import arr_of, model_section, parameter_section, signal_section
+from .budget import Budget
+from .methods import EliminationMethod, EliminationProblem
+from .methods.base import DEFAULT_METHOD, DEFAULT_WHOLE_MODEL, method_named
+from .methods.system import relation_size
 from .model import Model
-from .to_ast import model_section, to_node
 
-#: default per-MSO method: the fastest reliable one on the bundled systems. All three
-#: agree on every MSO; ``bench/derive_methods.py`` (all MSOs, best of 3, loaded 2-core
-#: machine): groebner fastest on friction_linear, three_tank, two_compartment; on the
-#: friction drive derivation 0.78 s, groebner 0.85 s, ritt 0.69 s (docs/algorithms.md)
-DEFAULT_METHOD = "groebner"
-#: default whole-model method, in order of preference (complete io-equations first)
-DEFAULT_WHOLE_MODEL = ("ritt", "groebner")
-
-
-def method_named(method: str | EliminationMethod | None, *, whole_model: bool = False) -> EliminationMethod:
-    """An instance of the named (or default) method; a clear error for unknown names."""
-    if isinstance(method, EliminationMethod):
-        chosen = method
-    else:
-        if method is None:
-            prefs = DEFAULT_WHOLE_MODEL if whole_model else (DEFAULT_METHOD,)
-            names = [n for n in prefs if n in REGISTRY]
-            if not whole_model:
-                names += sorted(REGISTRY)
-            if whole_model:
-                names += sorted(n for n, c in REGISTRY.items() if c.whole_model)
-            if not names:
-                raise EliminationError("no elimination method can solve a whole-model problem",
-                                       where="--whole-model", fix="install the ritt method (rpinn >= 0.1)")
-            method = names[0]
-        if method not in REGISTRY:
-            raise EliminationError(f"unknown method {method!r}", where="--method",
-                                   fix=f"use one of {', '.join(sorted(REGISTRY))}")
-        chosen = REGISTRY[method]()
-    if whole_model and not type(chosen).whole_model:
-        able = sorted(n for n, c in REGISTRY.items() if c.whole_model)
-        raise EliminationError(f"method {chosen.name!r} cannot eliminate a whole model (it needs an MSO's plan)",
-                               where="--whole-model", fix=f"use --method {' or '.join(able) or 'ritt'}")
-    return chosen
-
-
-def _signals(model: Model) -> list[dict[str, str]]:
-    return [{"name": y, "role": "output"} for y in model.outputs] + [{"name": u, "role": "input"} for u in model.inputs]
-
-
-def _parameters(model: Model) -> list[dict]:
-    return [{"name": p.name, "guess": p.guess, "bounds": [p.bounds[0], p.bounds[1]], "true": p.true}
-            for p in model.parameters.values()]
-
-
-def fast_node(expr: sp.Expr, model: Model) -> A.Node:
-    """Same AST as :func:`rpinn.elimination.to_ast.to_node` for an expanded polynomial, without ``sympy.Poly``.
-
-    ``to_node`` builds a ``Poly`` (seconds for the 425-term friction ARR);
-    this reads the monomials off the expanded expression directly.
-    """
-    from fractions import Fraction
-
-    from .canonical import ordered_symbols
-    from .to_ast import _leaf
-
-    if expr == 0:
-        return A.num(0)
-    syms = ordered_symbols(expr, model.signals)
-    if not syms:
-        return to_node(expr, model)
-    idx = {s: i for i, s in enumerate(syms)}
-    terms: dict[tuple[int, ...], sp.Rational] = {}
-    for term in sp.Add.make_args(expr):
-        c, rest = term.as_coeff_Mul()
-        monom = [0] * len(syms)
-        for f in sp.Mul.make_args(rest):
-            if f == 1:
-                continue
-            b, e = f.as_base_exp()
-            if b not in idx or not e.is_Integer or e < 1:
-                return to_node(expr, model)  # not an expanded polynomial: the general path
-            monom[idx[b]] += int(e)
-        key = tuple(monom)
-        terms[key] = terms.get(key, 0) + sp.Rational(c)
-    leaves = [_leaf(s, model) for s in syms]
-    out = []
-    for monom in sorted(terms, reverse=True):
-        c = terms[monom]
-        if c == 0:
-            continue
-        factors = [A.pow_(leaves[i], e) for i, e in enumerate(monom) if e]
-        factors.sort(key=lambda n: 0 if ("par" in n or "const" in n or "par" in n.get("args", [{}])[0]
-                                          or "const" in n.get("args", [{}])[0]) else 1)
-        if c != 1 or not factors:
-            factors.insert(0, A.num(Fraction(int(c.p), int(c.q))))
-        out.append(A.mul(*factors))
-    return A.add(*out) if out else A.num(0)
-
-
-def _arr(model: Model, name: str, expr: sp.Expr, equations: Sequence[str], faults: Sequence[str],
-         mso: str | None) -> A.Arr:
-    node = fast_node(expr, model)
-    A.validate_expr(node)
-    return A.Arr(name=name, equations=list(equations), expr=node, orders=A.signal_orders(node),
-                 parameters=A.names_of(node, "par"), faults=sorted(faults), mso=mso)
-
+__all__ = ["derive", "DEFAULT_METHOD", "DEFAULT_WHOLE_MODEL"]
 
 def derive(model: Model | str | Path, method: str | EliminationMethod | None = None, *,
            mso: str | Sequence[str] | None = None, whole_model: bool = False, budget: Budget = Budget(),
@@ -167,7 +72,7 @@ def derive(model: Model | str | Path, method: str | EliminationMethod | None = N
         rels = sorted(chosen.eliminate(problem, budget), key=lambda r: relation_size(r, model))
         faults = sorted(model.faults)
         for k, rel in enumerate(rels, start=1):
-            arrs.append(_arr(model, f"ARR{k}", rel, eqs, faults, None))
+            arrs.append(arr_of(model, f"ARR{k}", rel, eqs, faults, None))
     else:
         from .structural import msos_of
         msos = msos_of(model, budget)
@@ -195,10 +100,10 @@ def derive(model: Model | str | Path, method: str | EliminationMethod | None = N
                 raise EliminationError(f"{chosen.name} returned no relation", where=m.name,
                                        fix="try another --method")
             rel = min(rels, key=lambda r: relation_size(r, model))
-            arrs.append(_arr(model, "ARR" + m.name[3:] if m.name.startswith("MSO") else f"ARR_{m.name}",
+            arrs.append(arr_of(model, "ARR" + m.name[3:] if m.name.startswith("MSO") else f"ARR_{m.name}",
                              rel, m.equations, m.faults, m.name))
-    bundle = A.ArrBundle(system=model.name, method=chosen.name, signals=_signals(model),
-                         parameters=_parameters(model), constants={k: float(v) for k, v in model.constants.items()},
+    bundle = A.ArrBundle(system=model.name, method=chosen.name, signals=signal_section(model),
+                         parameters=parameter_section(model), constants={k: float(v) for k, v in model.constants.items()},
                          arrs=arrs, model=model_section(model))
     if mso is None and not whole_model:  # never fails the derivation: {"error": ...} instead
         from .identifiability import attach

@@ -28,9 +28,12 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from .arr import EliminationError, ModelError
+from .budget import Budget
 from .jets import constant, jet, jets_in
-from .methods.base import Budget, EliminationProblem
+from .methods.base import EliminationProblem
 from .model import Model
+
+__all__ = ["Verdict", "parse", "verify"]
 
 
 @dataclass(frozen=True)
@@ -98,8 +101,8 @@ def verify(model: Model, text: str | sp.Expr, *, budget: Budget = Budget(), seed
     BudgetExceededError
         When the characteristic set does not fit the budget.
     """
-    from .differential.reduction import reduce
     from .methods.ritt import Ritt, canonical_expr
+    from .methods.ritt.reduction import reduce
 
     expr = parse(model, text) if isinstance(text, str) else sp.expand(text)
     known = frozenset(model.known_signals)
@@ -146,7 +149,8 @@ def verify(model: Model, text: str | sp.Expr, *, budget: Budget = Budget(), seed
 
 def _numeric(model: Model, expr: sp.Expr, seed: int, points: int):
     """Residuals at ``points`` trajectory points, and the first witness (states included)."""
-    from .check import ZERO, sample_jets, vanishes
+    from .check import ZERO, vanishes
+    from .sampling import sample_jets
 
     result = vanishes(model, expr, seed=seed, points=points)
     residuals = tuple(result.residuals)

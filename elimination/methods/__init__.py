@@ -1,20 +1,17 @@
 """Elimination methods: one abstract base, one registry (``REGISTRY``).
 
 Importing this package registers every method: ``derivation``, ``groebner``
-and, when present, ``ritt``. ``REGISTRY`` (from :mod:`.base`) feeds the CLI's
-``--method`` choices and the tests' parametrisation.
+and ``ritt`` (a folder: :mod:`.ritt`). ``REGISTRY`` (from :mod:`.base`) feeds
+the CLI's ``--method`` choices and the tests' parametrisation. ``Budget`` and
+``Clock`` are re-exported from :mod:`rpinn.elimination.budget`.
 """
 from __future__ import annotations
 
-import importlib
+from ..budget import Budget, Clock
+from .base import REGISTRY, EliminationMethod, EliminationProblem, NoOptions, register
+from .derivation import Derivation, DerivationOptions
+from .groebner import Groebner, GroebnerOptions
+from .ritt import Ritt, RittOptions
 
-from .base import REGISTRY, Budget, Clock, EliminationMethod, EliminationProblem, register
-
-for _name in ("derivation", "groebner", "ritt"):
-    try:
-        importlib.import_module(f"{__name__}.{_name}")
-    except ModuleNotFoundError as _exc:  # a method module not written yet (ritt lands separately)
-        if _exc.name != f"{__name__}.{_name}":
-            raise
-
-__all__ = ["REGISTRY", "Budget", "Clock", "EliminationMethod", "EliminationProblem", "register"]
+__all__ = ["REGISTRY", "Budget", "Clock", "EliminationMethod", "EliminationProblem", "NoOptions", "register",
+           "Derivation", "DerivationOptions", "Groebner", "GroebnerOptions", "Ritt", "RittOptions"]

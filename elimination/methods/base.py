@@ -4,61 +4,29 @@ Every method is a small configured object with one :meth:`eliminate`. All
 receive the same :class:`EliminationProblem` (an MSO and its differentiation
 plan from structural analysis, or the whole model) and return canonical
 polynomials (see :mod:`rpinn.elimination.canonical`) free of unknowns.
+
+A method's options are a frozen dataclass (its ``Options``), validated when
+constructed; ``Groebner(complete=True)`` and
+``Groebner(Groebner.Options(complete=True))`` are the same method, and
+:meth:`EliminationMethod.provenance` (the method and its options) goes into
+the bundle. :class:`Budget` and :class:`Clock` live in
+:mod:`rpinn.elimination.budget` and are re-exported here.
 """
 from __future__ import annotations
 
-import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import ClassVar
 
 import sympy as sp
 
-from ..arr import BudgetExceededError
+from ..arr import EliminationError
+from ..budget import Budget, Clock
 from ..model import Model
 from ..structural.types import DifferentiationPlan
 
-
-@dataclass(frozen=True)
-class Budget:
-    """Limits for one elimination; exceeding one raises :class:`BudgetExceededError`."""
-
-    seconds: float = 60.0
-    max_order: int = 8          # highest prolongation order of any equation
-    max_terms: int = 50_000     # largest intermediate polynomial (number of terms)
-
-
-class Clock:
-    """Wall-clock budget shared by one run; call :meth:`check` in loops."""
-
-    def __init__(self, budget: Budget, what: str):
-        self.budget = budget
-        self.what = what
-        self.start = time.perf_counter()
-
-    def elapsed(self) -> float:
-        return time.perf_counter() - self.start
-
-    def check(self, stage: str = "") -> None:
-        if self.elapsed() > self.budget.seconds:
-            raise BudgetExceededError(
-                f"time budget of {self.budget.seconds:g} s exceeded{' during ' + stage if stage else ''}",
-                where=self.what, fix="raise it with --budget-seconds, or try another --method")
-
-    def check_terms(self, expr: sp.Expr, stage: str = "") -> None:
-        n = len(sp.Add.make_args(expr))
-        if n > self.budget.max_terms:
-            raise BudgetExceededError(
-                f"expression size budget exceeded: {n} terms > {self.budget.max_terms}"
-                f"{' during ' + stage if stage else ''}", where=self.what,
-                fix="raise the expression budget, or try another --method")
-
-    def check_order(self, order: int, stage: str = "") -> None:
-        if order > self.budget.max_order:
-            raise BudgetExceededError(
-                f"prolongation order budget exceeded: order {order} > {self.budget.max_order}"
-                f"{' during ' + stage if stage else ''}", where=self.what,
-                fix="raise the order budget if the model really needs it")
+__all__ = ["Budget", "Clock", "EliminationProblem", "EliminationMethod", "NoOptions", "REGISTRY", "register",
+           "method_named", "DEFAULT_METHOD", "DEFAULT_WHOLE_MODEL"]
 
 
 @dataclass(frozen=True)
@@ -75,12 +43,51 @@ class EliminationProblem:
     plan: DifferentiationPlan | None = None
 
 
+@dataclass(frozen=True)
+class NoOptions:
+    """Options of a method that has none."""
+
+
 class EliminationMethod(ABC):
-    """Base class of derivation, groebner and ritt."""
+    """Base class of derivation, groebner and ritt.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        The fields of the method's ``Options`` (or one ``Options`` instance).
+
+    Attributes
+    ----------
+    options
+        The frozen, validated options; each field is also readable as an
+        attribute of the method (``Groebner().complete``).
+    """
 
     name: ClassVar[str]
     #: can the method solve a whole-model problem (plan is None)?
     whole_model: ClassVar[bool] = False
+    #: the frozen options dataclass of the method (validated in its ``__post_init__``)
+    Options: ClassVar[type] = NoOptions
+
+    def __init__(self, *args, **kwargs):
+        if len(args) == 1 and not kwargs and isinstance(args[0], self.Options):
+            self.options = args[0]
+        else:
+            self.options = self.Options(*args, **kwargs)
+
+    def __getattr__(self, attr: str):
+        options = self.__dict__.get("options")
+        if options is not None and attr in {f.name for f in fields(options)}:
+            return getattr(options, attr)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {attr!r}")
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in asdict(self.options).items())
+        return f"{type(self).__name__}({args})"
+
+    def provenance(self) -> dict:
+        """``{"method": name, "options": {...}}``: what produced a bundle (JSON-ready, sorted keys)."""
+        return {"method": self.name, "options": dict(sorted(asdict(self.options).items()))}
 
     @abstractmethod
     def eliminate(self, problem: EliminationProblem, budget: Budget = Budget()) -> list[sp.Expr]:
@@ -91,5 +98,42 @@ REGISTRY: dict[str, type[EliminationMethod]] = {}
 
 
 def register(cls: type[EliminationMethod]) -> type[EliminationMethod]:
+    """Class decorator: add ``cls`` to :data:`REGISTRY` under its ``name``."""
     REGISTRY[cls.name] = cls
     return cls
+
+
+#: default per-MSO method: the fastest reliable one on the bundled systems. All three
+#: agree on every MSO; ``bench/derive_methods.py`` (all MSOs, best of 3, loaded 2-core
+#: machine): groebner fastest on friction_linear, three_tank, two_compartment; on the
+#: friction drive derivation 0.78 s, groebner 0.85 s, ritt 0.69 s (docs/algorithms.md)
+DEFAULT_METHOD = "groebner"
+#: default whole-model method, in order of preference (complete io-equations first)
+DEFAULT_WHOLE_MODEL = ("ritt", "groebner")
+
+
+def method_named(method: str | EliminationMethod | None, *, whole_model: bool = False) -> EliminationMethod:
+    """An instance of the named (or default) method; a clear error for unknown names."""
+    if isinstance(method, EliminationMethod):
+        chosen = method
+    else:
+        if method is None:
+            prefs = DEFAULT_WHOLE_MODEL if whole_model else (DEFAULT_METHOD,)
+            names = [n for n in prefs if n in REGISTRY]
+            if not whole_model:
+                names += sorted(REGISTRY)
+            if whole_model:
+                names += sorted(n for n, c in REGISTRY.items() if c.whole_model)
+            if not names:
+                raise EliminationError("no elimination method can solve a whole-model problem",
+                                       where="--whole-model", fix="install the ritt method (rpinn >= 0.1)")
+            method = names[0]
+        if method not in REGISTRY:
+            raise EliminationError(f"unknown method {method!r}", where="--method",
+                                   fix=f"use one of {', '.join(sorted(REGISTRY))}")
+        chosen = REGISTRY[method]()
+    if whole_model and not type(chosen).whole_model:
+        able = sorted(n for n, c in REGISTRY.items() if c.whole_model)
+        raise EliminationError(f"method {chosen.name!r} cannot eliminate a whole model (it needs an MSO's plan)",
+                               where="--whole-model", fix=f"use --method {' or '.join(able) or 'ritt'}")
+    return chosen

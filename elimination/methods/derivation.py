@@ -23,11 +23,11 @@ Algorithm
    ``sympy.solve`` is never used to pick a branch.
 4. After a step that was not a plain substitution, factors of the new
    equation that do not vanish on sampled trajectories (or are free of jets)
-   are dropped (:class:`_Pruner`), which keeps later resultants small.
+   are dropped (:class:`Pruner`), which keeps later resultants small.
 5. What is left of the residual equation is free of unknowns; its essential
-   factor (:mod:`._factors`) in canonical form is the ARR.
+   factor (:mod:`.factors`) in canonical form is the ARR.
 
-Exact arithmetic runs on FLINT's ``fmpz_mpoly`` (:mod:`._ring`); the clock
+Exact arithmetic runs on FLINT's ``fmpz_mpoly`` (:mod:`rpinn.elimination.ring`); the clock
 is polled between resultants, whose sizes are checked against the
 expression budget.
 
@@ -40,15 +40,21 @@ References
 """
 from __future__ import annotations
 
-import flint
+from dataclasses import dataclass
+
 import networkx as nx
 import sympy as sp
 
-from ..arr import BudgetExceededError, EliminationError
-from ._factors import essential_part
-from ._ring import Ring, free_of, primitive, to_canonical
-from ._system import bounded, prolonged_system, sort_relations
-from .base import Budget, Clock, EliminationMethod, EliminationProblem, register
+from ..arr import EliminationError
+from ..budget import Budget, Clock, bounded
+from ..canonical import canonical_of
+from ..ring import Ring, free_of, primitive
+from ..sampling import rational_arguments, sample_points, vanishing_at
+from .base import EliminationMethod, EliminationProblem, register
+from .factors import essential_part
+from .system import prolonged_system, sort_relations
+
+__all__ = ["Derivation", "DerivationOptions", "Pruner", "causal_matching"]
 
 
 def causal_matching(ring: Ring, polys: list, unknowns: list[sp.Symbol], where: str) -> list[tuple[int, sp.Symbol]]:
@@ -93,7 +99,7 @@ def causal_matching(ring: Ring, polys: list, unknowns: list[sp.Symbol], where: s
     return order
 
 
-class _Pruner:
+class Pruner:
     """Drop spurious factors from an intermediate eliminant.
 
     A resultant by a pivot whose leading coefficient depends on jets (or that
@@ -113,21 +119,11 @@ class _Pruner:
         self._points = None
 
     def points(self):
+        """``(qctx, args)`` of three exact sample points (:mod:`rpinn.elimination.sampling`), or ``(None, [])``."""
         if self._points is None:
-            from ..check import sample_jets
-            from ..jets import jets_in
-
-            probe = sp.Add(*(self.system.unknown_jets + self.system.known_jets))
-            orders = jets_in(probe, self.model.signals)
-            try:
-                pts = [sample_jets(self.model, orders, s) for s in (11, 22, 33)]
-            except EliminationError:
-                pts = []
-            if not all(v.is_Rational for pt in pts for v in pt.values()):
-                pts = []
-            qctx = flint.fmpq_mpoly_ctx.get(tuple(f"v{i}" for i in range(self.ring.nvars)), "lex")
-            self._points = (qctx, [[flint.fmpq(int(v.p), int(v.q)) for v in
-                                    (sp.Rational(pt.get(sym, 0)) for sym in self.ring.symbols)] for pt in pts])
+            pts = sample_points(self.model, self.system.unknown_jets + self.system.known_jets, (11, 22, 33))
+            exact = rational_arguments(self.ring, pts) if pts else None
+            self._points = exact if exact is not None else (None, [])
         return self._points
 
     def __call__(self, q):
@@ -140,12 +136,17 @@ class _Pruner:
             return primitive(facs[0]) if facs else q
         qctx, pts = self.points()
         if pts:
-            vanishing = [f for f in facs if any(qctx.from_dict(f.to_dict())(*pt) == 0 for pt in pts)]
+            vanishing = [f for f in facs if any(vanishing_at(f, qctx, pts))]
             facs = vanishing or facs
         out = facs[0]
         for f in facs[1:]:
             out *= f
         return primitive(out)
+
+
+@dataclass(frozen=True)
+class DerivationOptions:
+    """Options of :class:`Derivation` (none yet: the algorithm is fixed)."""
 
 
 @register
@@ -154,6 +155,7 @@ class Derivation(EliminationMethod):
 
     name = "derivation"
     whole_model = False
+    Options = DerivationOptions
 
     @staticmethod
     def _choose(ring: Ring, polys: list, alive: set[int], todo: list, rank: dict, jet_idx: set[int]):
@@ -194,7 +196,7 @@ class Derivation(EliminationMethod):
         alive = set(range(len(polys)))
         rank = {(i, x.name): r for r, (i, x) in enumerate(causal_matching(ring, polys, unknowns, where))}
         todo = list(unknowns)
-        pruner = _Pruner(ring, model, system, unknown_idx | signal_idx, clock)
+        pruner = Pruner(ring, model, system, unknown_idx | signal_idx, clock)
         while todo:
             clock.check("elimination")
             x, pivot = self._choose(ring, polys, alive, todo, rank, unknown_idx | signal_idx)
@@ -218,11 +220,7 @@ class Derivation(EliminationMethod):
                                               ring.ctx)[0])
                     else:
                         q = primitive(polys[j].resultant(p, ring.name(x)))
-                    if len(q) > budget.max_terms:
-                        raise BudgetExceededError(
-                            f"expression size budget exceeded: {len(q)} terms > {budget.max_terms} "
-                            f"while eliminating {x.name}", where=where,
-                            fix="raise the expression budget, or try another --method")
+                    clock.check_size(len(q), f"elimination of {x.name}")
                     polys[j] = q if plain else pruner(q)
         out = []
         for j in sorted(alive):
@@ -234,7 +232,7 @@ class Derivation(EliminationMethod):
                                        fix="this is a bug in rpinn; please report it")
             clock.check("factorisation")
             rel = essential_part(ring, q, signal_idx, model, where, clock)
-            out.append(to_canonical(ring, rel, model.signals))
+            out.append(canonical_of(ring, rel, model.signals))
         if not out:
             raise EliminationError("no relation left after elimination (the equations are dependent)",
                                    where=where, fix="check the MSO; try --method groebner")

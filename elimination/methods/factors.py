@@ -9,7 +9,8 @@ that is zero only on a degenerate part of the jet space. :func:`essential_part`
 factors the eliminant over ``Z`` with FLINT and keeps the factors that involve
 signal jets; when more than one distinct such factor remains, it keeps those
 that vanish on sampled model trajectories (:mod:`rpinn.elimination.check`,
-fixed seeds, exact arithmetic where possible) — a product of such factors when
+fixed seeds, exact arithmetic where possible; the points come from
+:mod:`rpinn.elimination.sampling`) — a product of such factors when
 no single one does (several branches of one relation). Repeated factors are
 kept once (the relation is the square-free part).
 """
@@ -19,43 +20,48 @@ import flint
 import sympy as sp
 
 from ..arr import EliminationError
+from ..budget import bounded
+from ..check import is_zero
 from ..model import Model
-from ._ring import Ring, primitive
+from ..ring import Ring, primitive
+from ..sampling import rational_arguments, sample_points, vanishing_at
 
-_SEEDS = (101, 202, 303)
+__all__ = ["essential_part", "signal_factors"]
+
+#: seeds of the sample points that tell the relation's factor from a spurious one
+SEEDS = (101, 202, 303)
 
 
-def _vanishing_values(ring: Ring, factors: list, model: Model) -> list[list[bool]] | None:
+def vanishing_table(ring: Ring, factors: list, model: Model) -> list[list[bool]] | None:
     """``out[i][j]``: factor ``i`` vanishes at sample point ``j`` (None if sampling fails)."""
-    from ..check import _is_zero, sample_jets
-    from ..jets import jets_in
-
     used = sorted(set().union(*(ring.support(f) for f in factors)))
-    probe = sp.Add(*(ring.symbols[i] for i in used))
-    orders = jets_in(probe, frozenset(model.signals))
-    try:
-        points = [sample_jets(model, orders, s) for s in _SEEDS]
-    except EliminationError:
+    points = sample_points(model, [ring.symbols[i] for i in used], SEEDS)
+    if points is None:
         return None
-    if all(isinstance(v, sp.Rational) for vals in points for v in vals.values()):
-        # exact: evaluate on FLINT over Q
-        qctx = flint.fmpq_mpoly_ctx.get(tuple(f"v{i}" for i in range(ring.nvars)), "lex")
-        table = []
-        for f in factors:
-            q = qctx.from_dict(f.to_dict())
-            row = []
-            for vals in points:
-                args = [flint.fmpq(int(v.p), int(v.q)) for v in
-                        (sp.Rational(vals.get(s, 0)) for s in ring.symbols)]
-                row.append(q(*args) == 0)
-            table.append(row)
-        return table
+    exact = rational_arguments(ring, points)
+    if exact is not None:  # exact: evaluate on FLINT over Q
+        qctx, args = exact
+        return [vanishing_at(f, qctx, args) for f in factors]
     exprs = [ring.to_sympy(f) for f in factors]
-    return [[_is_zero(sp.Add.make_args(e), vals) for vals in points] for e in exprs]
+    return [[is_zero(sp.Add.make_args(e), vals) for vals in points] for e in exprs]
+
+
+def signal_factors(ring: Ring, facs, signal_vars: set[int]) -> list:
+    """The distinct primitive factors among ``facs`` (FLINT ``(factor, exponent)`` pairs) that involve a signal.
+
+    Sorted by (number of terms, printed form): the deterministic order of
+    :func:`essential_part`.
+    """
+    unique: dict[str, object] = {}
+    for f, _e in facs:
+        if ring.support(f) & signal_vars:
+            f = primitive(f)
+            unique.setdefault(str(f), f)
+    return [unique[k] for k in sorted(unique, key=lambda k: (len(unique[k]), k))]
 
 
 #: eliminants longer than this are factored in a child process under the clock
-_LONG = 2000
+LONG = 2000
 
 
 def essential_part(ring: Ring, poly: flint.fmpz_mpoly, signal_vars: set[int], model: Model,
@@ -64,24 +70,19 @@ def essential_part(ring: Ring, poly: flint.fmpz_mpoly, signal_vars: set[int], mo
     if poly.is_zero():
         raise EliminationError("the eliminant is identically zero", where=where,
                                fix="the equations are dependent; check the MSO")
-    if clock is not None and len(poly) > _LONG:
-        from ._system import bounded
+    if clock is not None and len(poly) > LONG:
         facs = [(f, 1) for f in bounded(lambda: [f for f, _e in poly.factor()[1]], clock, "factorisation",
                                         ring.ctx)]
     else:
         facs = poly.factor()[1]
-    keep = [primitive(f) for f, _e in facs if ring.support(f) & signal_vars]
+    keep = signal_factors(ring, facs, signal_vars)
     if not keep:
         raise EliminationError("the eliminant involves no signal: the equations force a relation among "
                                "parameters and constants only", where=where,
                                fix="check the model's constants and parameters for a contradiction")
-    unique: dict[str, object] = {}
-    for f in keep:
-        unique.setdefault(str(f), f)
-    keep = [unique[k] for k in sorted(unique, key=lambda k: (len(unique[k]), k))]
     if len(keep) == 1:
         return keep[0]
-    table = _vanishing_values(ring, keep, model)
+    table = vanishing_table(ring, keep, model)
     if table is None:
         out = keep[0]
         for f in keep[1:]:
@@ -91,7 +92,7 @@ def essential_part(ring: Ring, poly: flint.fmpz_mpoly, signal_vars: set[int], mo
     if always:
         return always[0]
     some = [f for f, row in zip(keep, table) if any(row)]
-    out = ring.ctx.from_dict({tuple([0] * ring.nvars): 1})
+    out = ring.one()
     for f in (some or keep):
         out *= f
     return out

@@ -25,7 +25,7 @@ Algorithm
    polled between pairs; the basis is then inter-reduced.
 5. By the elimination theorem, the basis elements free of unknown jets
    generate the elimination ideal; their essential factors
-   (:mod:`._factors`), canonical, are the relations (smallest first).
+   (:mod:`.factors`), canonical, are the relations (smallest first).
 
 References
 ----------
@@ -37,17 +37,25 @@ References
 from __future__ import annotations
 
 import heapq
+from dataclasses import dataclass
 from typing import ClassVar
 
 import flint
 import sympy as sp
 
-from ..arr import BudgetExceededError, EliminationError
+from ..arr import EliminationError
+from ..budget import Budget, Clock, budget_exceeded, time_limit
+from ..canonical import canonical_of
 from ..jets import split
-from ._factors import essential_part
-from ._ring import Ring, free_of, primitive, to_canonical
-from ._system import ProlongedSystem, prolonged_system, sort_relations, time_limit, uniform_system
-from .base import Budget, Clock, EliminationMethod, EliminationProblem, register
+from ..ring import Ring, free_of, primitive
+from .base import EliminationMethod, EliminationProblem, register
+from .factors import essential_part
+from .system import ProlongedSystem, prolonged_system, sort_relations, uniform_system
+
+__all__ = ["Groebner", "GroebnerOptions", "buchberger", "leader"]
+
+#: the fix when a degree overflows the packed monomials
+TOO_DEEP = "this model is out of reach of the groebner method; try ritt"
 
 
 def _lcm(a: tuple, b: tuple) -> tuple:
@@ -90,8 +98,7 @@ def buchberger(ring: Ring, polys: list, clock: Clock, budget: Budget, where: str
     heap: list = []
     guard = _guard(ring.nvars)
     if any(int(e) >= 1 << (_W - 1) for q in polys if not q.is_zero() for e in q.degrees()):
-        raise BudgetExceededError("a degree is too large for the Gröbner basis", where=where,
-                                  fix="this model is out of reach of the groebner method; try ritt")
+        raise budget_exceeded("a degree is too large for the Gröbner basis", where=where, fix=TOO_DEEP)
 
     def update(t: int):
         nonlocal active, pairs
@@ -122,8 +129,7 @@ def buchberger(ring: Ring, polys: list, clock: Clock, budget: Budget, where: str
         lm.append(ring.leading_monomial(p))
         lmp.append(_pack(lm[-1]))
         if max(lm[-1]) >= 1 << (_W - 1):
-            raise BudgetExceededError("a degree is too large for the Gröbner basis", where=where,
-                                      fix="this model is out of reach of the groebner method; try ritt")
+            raise budget_exceeded("a degree is too large for the Gröbner basis", where=where, fix=TOO_DEEP)
         update(len(store) - 1)
 
     for p in sorted((primitive(q) for q in polys if not q.is_zero()), key=lambda q: (ring.leading_monomial(q), len(q))):
@@ -147,9 +153,7 @@ def buchberger(ring: Ring, polys: list, clock: Clock, budget: Budget, where: str
             continue
         h = primitive(h)
         if len(h) > budget.max_terms:
-            raise BudgetExceededError(f"expression size budget exceeded: {len(h)} terms > {budget.max_terms} "
-                                      "in the Gröbner basis", where=where,
-                                      fix="raise the expression budget, or try another --method")
+            raise budget_exceeded("terms", budget.max_terms, found=len(h), where=where, detail=" in the Gröbner basis")
         add(h)
         if stop is not None and stop(h):
             break
@@ -177,9 +181,9 @@ def leader(expr: sp.Expr, model) -> sp.Symbol:
     return _order_known(tuple(jets), model)[0]
 
 
-@register
-class Groebner(EliminationMethod):
-    """Lex Gröbner basis of the prolonged system; unknown-free basis elements are the ARRs.
+@dataclass(frozen=True)
+class GroebnerOptions:
+    """Options of :class:`Groebner`.
 
     Parameters
     ----------
@@ -192,19 +196,32 @@ class Groebner(EliminationMethod):
         Complete and inter-reduce the basis before reading off the
         unknown-free elements. By default Buchberger stops at the first basis
         element free of unknowns: it lies in the elimination ideal, so it is a
-        multiple of the MSO's relation, which :mod:`._factors` extracts
+        multiple of the MSO's relation, which :mod:`.factors` extracts
         (2–17x faster on the friction drive MSOs, same relation).
+    """
+
+    coefficients: str = "variables"
+    saturate: bool = True
+    complete: bool = False
+
+    def __post_init__(self):
+        if self.coefficients not in ("variables", "field"):
+            raise ValueError("coefficients must be 'variables' or 'field'")
+        for flag in ("saturate", "complete"):
+            if not isinstance(getattr(self, flag), bool):
+                raise ValueError(f"groebner option {flag} must be true or false, got {getattr(self, flag)!r}")
+
+
+@register
+class Groebner(EliminationMethod):
+    """Lex Gröbner basis of the prolonged system; unknown-free basis elements are the ARRs.
+
+    Options: :class:`GroebnerOptions` (``coefficients``, ``saturate``, ``complete``).
     """
 
     name = "groebner"
     whole_model: ClassVar[bool] = True
-
-    def __init__(self, coefficients: str = "variables", saturate: bool = True, complete: bool = False):
-        if coefficients not in ("variables", "field"):
-            raise ValueError("coefficients must be 'variables' or 'field'")
-        self.coefficients = coefficients
-        self.saturate = saturate
-        self.complete = complete
+    Options = GroebnerOptions
 
     # -- one prolonged system -> relations --------------------------------
     def _relations(self, system: ProlongedSystem, problem: EliminationProblem, clock: Clock,
@@ -221,7 +238,7 @@ class Groebner(EliminationMethod):
         signal_idx = {ring.index[s] for s in system.known_jets}
         coeff_idx = {ring.index[c] for c in system.coefficients}
         if self.saturate:
-            h = ring.ctx.from_dict({tuple([0] * ring.nvars): 1})
+            h = ring.one()
             for p in polys:
                 lead = min(ring.support(p))
                 init = ring.coefficient_in(p, ring.symbols[lead], ring.degree(p, ring.symbols[lead]))
@@ -240,7 +257,7 @@ class Groebner(EliminationMethod):
             if free_of(ring, g, unknown_idx) and ring.support(g) & signal_idx:
                 clock.check("factorisation")
                 rel = essential_part(ring, g, signal_idx, model, where, clock)
-                out.append(to_canonical(ring, rel, model.signals))
+                out.append(canonical_of(ring, rel, model.signals))
         return sort_relations(out, model)
 
     def _relations_sympy(self, system, unknowns, problem, clock, where):
@@ -258,7 +275,7 @@ class Groebner(EliminationMethod):
                 ring = Ring(list(system.known_jets) + list(system.coefficients))
                 rel = essential_part(ring, ring.from_sympy(num), {ring.index[s] for s in system.known_jets},
                                      model, where, clock)
-                out.append(to_canonical(ring, rel, model.signals))
+                out.append(canonical_of(ring, rel, model.signals))
         return sort_relations(out, model)
 
     def eliminate(self, problem: EliminationProblem, budget: Budget = Budget()) -> list[sp.Expr]:
@@ -277,5 +294,4 @@ class Groebner(EliminationMethod):
             out = self._relations(uniform_system(problem, k, clock), problem, clock, budget, where, complete=True)
             if out:
                 return out
-        raise BudgetExceededError(f"prolongation order budget exceeded: no relation up to order {budget.max_order}",
-                                  where=where, fix="raise the order budget if the model really needs it")
+        raise budget_exceeded("order", where=where, detail=f": no relation up to order {budget.max_order}")

@@ -6,7 +6,9 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination.check import expr_of, free_algebraic, sample_jets, vanishes
+from rpinn.elimination.bridge import to_node, to_sympy
+from rpinn.elimination.check import vanishes
+from rpinn.elimination.sampling import free_algebraic, sample_jets
 from rpinn.elimination.arr import EliminationError
 from rpinn.elimination.jets import constant, jet, prolong
 from rpinn.elimination.model import load_model
@@ -101,10 +103,9 @@ equations:
 
 
 def test_expr_of_round_trips_the_ast():
-    from rpinn.elimination.to_ast import to_node
     m = load("friction")
     e = arr5(2)
-    assert sp.expand(expr_of(to_node(e, m)) - e) == 0
+    assert sp.expand(to_sympy(to_node(e, m)) - e) == 0
 
 
 def test_singular_level_raises():

@@ -6,11 +6,11 @@ import json
 import pytest
 
 from rpinn.elimination.arr import ArrBundle
-from rpinn.elimination.check import check_bundle, expr_of
-from rpinn.elimination.derive import DEFAULT_METHOD, derive, fast_node
+from rpinn.elimination.bridge import fast_node, to_node, to_sympy
+from rpinn.elimination.check import check_bundle
+from rpinn.elimination.derive import DEFAULT_METHOD, derive
 from rpinn.elimination.arr import EliminationError, StructuralError
 from rpinn.elimination.structural import msos_of
-from rpinn.elimination.to_ast import to_node
 from rpinn.systems import load
 
 
@@ -97,7 +97,7 @@ def test_check_flag_passes_on_true_arrs(linear):
 
 def test_fast_node_equals_to_node(linear, bundle):
     for a in bundle.arrs:
-        e = expr_of(a.expr)
+        e = to_sympy(a.expr)
         assert fast_node(e, linear) == to_node(e, linear)
 
 

@@ -11,7 +11,7 @@ from rpinn.systems import load
 
 
 def _friction_section():
-    from rpinn.elimination.to_ast import model_section
+    from rpinn.elimination.bridge import model_section
     return model_section(load("friction"))
 
 

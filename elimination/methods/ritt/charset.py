@@ -33,7 +33,7 @@ from typing import Callable
 
 from .ranking import Ranking
 from .reduction import ChainElement, is_reduced, make_element, reduce
-from .ring import JetRing
+from ...ring import JetRing
 
 
 #: remainders larger than this (terms) are not factored (FLINT factoring cannot be interrupted);

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .ring import JetRing
+from ...ring import JetRing
 
 
 @dataclass

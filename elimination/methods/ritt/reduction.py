@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .ranking import Ranking
-from .ring import JetRing
+from ...ring import JetRing
 
 
 @dataclass

@@ -10,7 +10,7 @@ from rpinn.elimination.check import vanishes
 from rpinn.elimination.arr import BudgetExceededError
 from rpinn.elimination.jets import constant, jet
 from rpinn.elimination.methods import Budget, Clock, EliminationProblem
-from rpinn.elimination.methods._ring import Ring
+from rpinn.elimination.ring import Ring
 from rpinn.elimination.methods.groebner import Groebner, buchberger
 from rpinn.elimination.structural import msos_of
 from rpinn.systems import load

@@ -4,10 +4,10 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from rpinn.elimination.differential.charset import Hooks, Inconsistent, characteristic_set
-from rpinn.elimination.differential.ranking import Ranking
-from rpinn.elimination.differential.reduction import is_reduced, reduce
-from rpinn.elimination.differential.ring import JetRing
+from rpinn.elimination.methods.ritt.charset import Hooks, Inconsistent, characteristic_set
+from rpinn.elimination.methods.ritt.ranking import Ranking
+from rpinn.elimination.methods.ritt.reduction import is_reduced, reduce
+from rpinn.elimination.ring import JetRing
 from rpinn.elimination.jets import constant, jet
 from rpinn.systems import load
 

@@ -6,9 +6,9 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rpinn.elimination.differential.ranking import Ranking
-from rpinn.elimination.differential.reduction import is_reduced, make_element, prem, reduce
-from rpinn.elimination.differential.ring import JetRing, OrderOverflow
+from rpinn.elimination.methods.ritt.ranking import Ranking
+from rpinn.elimination.methods.ritt.reduction import is_reduced, make_element, prem, reduce
+from rpinn.elimination.ring import JetRing, OrderOverflow
 from rpinn.elimination.jets import constant, jet
 
 
@@ -47,13 +47,13 @@ def test_primitive_removes_parameter_content(ring):
 
 def test_ranking_is_orderly_inside_blocks_and_eliminating_between(ring):
     elim = Ranking(ring, (("x",), ("y",)))
-    assert elim.key(ring.index("x", 0)) > elim.key(ring.index("y", 4))
+    assert elim.key(ring.jet_index("x", 0)) > elim.key(ring.jet_index("y", 4))
     orderly = Ranking(ring, (("x", "y"),))
-    assert orderly.key(ring.index("y", 2)) > orderly.key(ring.index("x", 1))
-    assert orderly.key(ring.index("x", 1)) > orderly.key(ring.index("y", 1))
+    assert orderly.key(ring.jet_index("y", 2)) > orderly.key(ring.jet_index("x", 1))
+    assert orderly.key(ring.jet_index("x", 1)) > orderly.key(ring.jet_index("y", 1))
     f = ring.from_sympy(jet("y", 3) + jet("x") ** 2)
-    assert elim.leader(f) == ring.index("x", 0)
-    assert orderly.leader(f) == ring.index("y", 3)
+    assert elim.leader(f) == ring.jet_index("x", 0)
+    assert orderly.leader(f) == ring.jet_index("y", 3)
 
 
 def test_differential_reduction_by_hand(ring):
@@ -90,7 +90,7 @@ def test_prem_property(f, g):
     """prem(f, g): degree below deg g, and I^k f - prem is a multiple of g for some k <= deg f - deg g + 1."""
     ring = JetRing(["x", "y"], 1, ["p"])
     F, G = _poly(ring, f), _poly(ring, g)
-    v = ring.index("x", 0)
+    v = ring.jet_index("x", 0)
     d = G.degrees()[v]
     if G.is_zero() or d == 0:
         return
@@ -114,7 +114,7 @@ def test_prem_property(f, g):
 def test_coefficient_extraction(terms, k):
     ring = JetRing(["x", "y"], 1, ["p"])
     F = _poly(ring, terms)
-    v = ring.index("x", 0)
+    v = ring.jet_index("x", 0)
     ref = sp.Poly(ring.to_sympy(F), jet("x")).as_expr().coeff(jet("x"), k) if k else \
         ring.to_sympy(F).subs(jet("x"), 0)
     assert sp.expand(ring.to_sympy(JetRing.coeff(F, v, k)) - ref) == 0

@@ -17,7 +17,7 @@ from rpinn.elimination.methods.ritt import Ritt
 from rpinn.elimination.model import load_model
 from rpinn.systems import load
 
-MODELS = Path(__file__).resolve().parents[3] / "bench" / "models"
+MODELS = Path(__file__).resolve().parents[4] / "bench" / "models"
 
 TWO_COMPARTMENT = """
 name: two_compartment
@@ -200,7 +200,7 @@ def test_linear_systems_give_the_transfer_function(a, b, c):
 
 def test_a_step_that_cannot_finish_in_time_is_refused(monkeypatch):
     """FLINT multiplications cannot be interrupted: the budget refuses them before they start."""
-    import rpinn.elimination.methods.ritt as ritt_module
+    import rpinn.elimination.methods.ritt.method as ritt_module
     monkeypatch.setattr(ritt_module, "PRODUCTS_PER_SECOND", 1e-3)
     with pytest.raises(BudgetExceededError, match="pseudo-division step"):
         Ritt().eliminate(whole(load("friction")), Budget(seconds=5))

@@ -1,0 +1,31 @@
+"""The one FLINT ring: ``Ring`` and its jet specialisation ``JetRing``."""
+from __future__ import annotations
+
+import flint
+import sympy as sp
+
+from rpinn.elimination.canonical import canonical, canonical_of
+from rpinn.elimination.jets import constant, jet
+from rpinn.elimination.ring import JetRing, Ring, primitive
+
+
+def test_ring_round_trip_and_canonical():
+    y0, y1, a = jet("y", 0), jet("y", 1), sp.Symbol("a")
+    ring = Ring([y1, y0, a])
+    e = sp.expand(-sp.Rational(3, 2) * (y1 + a * y0 - 4))
+    p = ring.from_sympy(e)
+    assert isinstance(p, flint.fmpz_mpoly)
+    assert sp.expand(ring.to_sympy(p) - 2 * e) == 0          # denominators cleared
+    assert canonical_of(ring, primitive(p), {"y"}) == canonical(e, {"y"})
+
+
+def test_jet_ring_is_a_ring():
+    ring = JetRing(["x", "y"], 2, ["p"])
+    assert isinstance(ring, Ring)
+    assert ring.symbols == (jet("x", 0), jet("x", 1), jet("x", 2), jet("y", 0), jet("y", 1), jet("y", 2),
+                            constant("p"))
+    e = sp.expand(sp.Rational(1, 3) * constant("p") * jet("y", 2) - jet("x", 1) ** 2)
+    f = ring.from_sympy(e)
+    assert ring.index[jet("y", 2)] == ring.jet_index("y", 2) == 5
+    assert sp.expand(ring.to_sympy(f) - 3 * e) == 0
+    assert Ring(ring.symbols).from_sympy(e).to_dict() == f.to_dict()
