@@ -104,7 +104,7 @@ def derive(model: Model | str | Path, method: str | EliminationMethod | None = N
                              rel, m.equations, m.faults, m.name))
     bundle = A.ArrBundle(system=model.name, method=chosen.name, signals=signal_section(model),
                          parameters=parameter_section(model), constants={k: float(v) for k, v in model.constants.items()},
-                         arrs=arrs, model=model_section(model))
+                         arrs=arrs, model=model_section(model), provenance=chosen.provenance())
     if mso is None and not whole_model:  # never fails the derivation: {"error": ...} instead
         from .identifiability import attach
         bundle.identifiability = attach(model, bundle)

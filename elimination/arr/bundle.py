@@ -61,6 +61,8 @@ class ArrBundle:
     constants: dict[str, float]
     arrs: list[Arr]
     model: dict[str, Any] | None = None
+    #: what produced the bundle: ``{"method": NAME, "options": {...}}`` (the method's frozen options)
+    provenance: dict[str, Any] | None = None
     #: structural identifiability of the parameters (``rpinn.elimination.identifiability``), or
     #: ``{"error": ...}`` when it could not be computed; None when not computed
     identifiability: dict[str, Any] | None = None
@@ -78,6 +80,8 @@ class ArrBundle:
         d = {"format": FORMAT, "version": VERSION, "system": self.system, "method": self.method,
              "signals": self.signals, "parameters": self.parameters, "constants": self.constants,
              "arrs": [a.to_dict() for a in self.arrs]}
+        if self.provenance is not None:
+            d["provenance"] = self.provenance
         if self.model is not None:
             d["model"] = self.model
         if self.identifiability is not None:
@@ -96,7 +100,7 @@ class ArrBundle:
                     text=a.get("text", "")) for a in d["arrs"]]
         return cls(system=d["system"], method=d["method"], signals=list(d["signals"]),
                    parameters=list(d["parameters"]), constants=dict(d["constants"]), arrs=arrs,
-                   model=d.get("model"), identifiability=d.get("identifiability"))
+                   model=d.get("model"), provenance=d.get("provenance"), identifiability=d.get("identifiability"))
 
     @classmethod
     def from_json(cls, text: str, *, file: str | None = None) -> "ArrBundle":
@@ -176,6 +180,11 @@ def validate_bundle(d: Any) -> None:
             if not isinstance(v, dict) or v.get("status") not in ("globally", "locally", "non"):
                 raise FormatError(f"bad identifiability status for {name!r}", where=f"identifiability.{name}",
                                   fix="status is globally, locally or non")
+    prov = d.get("provenance")
+    if prov is not None and (not isinstance(prov, dict) or prov.get("method") != d["method"]
+                             or not isinstance(prov.get("options"), dict)):
+        raise FormatError("bad provenance (want {method: <the bundle's method>, options: {...}})",
+                          where="provenance", fix="regenerate the bundle")
     model = d.get("model")
     if model is not None:
         if not isinstance(model, dict) or not isinstance(model.get("equations"), list):

@@ -58,3 +58,37 @@ def test_known_value():
     # content 2*a removed, sign fixed by the leading jet term (u before y, by name)
     assert canonical(sp.expand(-2 * a * (u(0) - y(1))), SIGNALS) == u(0) - y(1)
     assert str(canonical(sp.expand(4 * y(2) + 6 * a * y(0)), SIGNALS)) == "3*a*y + 2*y''"
+
+
+# -- the FLINT fast paths equal the definition ------------------------------------------------
+def _essential(e):
+    """``e`` without its content over the coefficients (what the fast paths are valid for)."""
+    _c, prim = sp.Poly(e, *[s for s in ordered_symbols(e, SIGNALS) if s not in (a, b)],
+                       domain=sp.QQ[a, b]).primitive()
+    return sp.expand(prim.as_expr())
+
+
+@settings(max_examples=60, deadline=None)
+@given(polynomial, scale)
+def test_canonical_of_a_ring_polynomial_equals_canonical(p, s):
+    from rpinn.elimination.canonical import canonical_of
+    from rpinn.elimination.ring import Ring
+
+    if not p.free_symbols & set(ATOMS[:5]):
+        return
+    e = _essential(p) * s[2] * sp.Rational(s[0], s[1])
+    ring = Ring(ATOMS)
+    assert canonical_of(ring, ring.from_sympy(e), SIGNALS) == canonical(e, SIGNALS)
+
+
+@settings(max_examples=60, deadline=None)
+@given(polynomial, scale)
+def test_canonical_of_a_jet_ring_polynomial_equals_canonical(p, s):
+    from rpinn.elimination.methods.ritt import canonical_expr
+    from rpinn.elimination.ring import JetRing
+
+    if not p.free_symbols & set(ATOMS[:5]):
+        return
+    e = sp.expand(p * s[2] * sp.Rational(s[0], s[1]) * s[3])
+    ring = JetRing(["y", "u"], 2, ["a", "b"])
+    assert canonical_expr(ring, ring.from_sympy(e)) == canonical(e, SIGNALS)

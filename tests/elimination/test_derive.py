@@ -6,7 +6,6 @@ import json
 import pytest
 
 from rpinn.elimination.arr import ArrBundle
-from rpinn.elimination.bridge import fast_node, to_node, to_sympy
 from rpinn.elimination.check import check_bundle
 from rpinn.elimination.derive import DEFAULT_METHOD, derive
 from rpinn.elimination.arr import EliminationError, StructuralError
@@ -93,12 +92,6 @@ def test_whole_model_refuses_a_plan_only_method(linear):
 
 def test_check_flag_passes_on_true_arrs(linear):
     assert derive(linear, mso="MSO3", check=True).arrs[0].name == "ARR3"
-
-
-def test_fast_node_equals_to_node(linear, bundle):
-    for a in bundle.arrs:
-        e = to_sympy(a.expr)
-        assert fast_node(e, linear) == to_node(e, linear)
 
 
 def test_model_by_name_or_path(bundle):
