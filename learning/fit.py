@@ -33,6 +33,7 @@ from .loss import ArrLoss
 from .network import SignalSurrogate
 from .optim import Trainer
 from .parameters import FittedParameters
+from .refinement import annotate
 from .result import FitResult
 from .select import select_arrs
 from .series import from_data
@@ -63,9 +64,9 @@ def fit(bundle: ArrBundle, data, config: FitConfig | None = None, *, progress=No
     config = (config or FitConfig()).validate()
     if config.method == "state-pinn":
         from .state_pinn import fit_state_pinn
-        return fit_state_pinn(bundle, data, config, progress=progress)
+        return annotate(fit_state_pinn(bundle, data, config, progress=progress), bundle)
     with torch_context(config) as (device, dtype):
-        return _fit_rpinn(bundle, data, config, device, dtype, progress)
+        return annotate(_fit_rpinn(bundle, data, config, device, dtype, progress), bundle)
 
 
 def _fit_rpinn(bundle, data, config, device, dtype, progress):

@@ -15,17 +15,20 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from rpinn.elimination.arr import ArrBundle, DataError, load_data
+from rpinn.elimination.arr import ArrBundle, DataError, TrainingError, load_data
 
 from .config import FitConfig
 from .fit import fit
+from .refinement import REFINE_MODES
+from .refinement import refine as refine_result
 from .result import FitResult
 
 __all__ = ["fit_model"]
 
 
 def fit_model(source: Any, data: Any = None, config: FitConfig | str | os.PathLike | None = None, *,
-              seed: int = 0, progress=None) -> FitResult:
+              seed: int = 0, progress=None, refine: str = "output-error",
+              refine_seconds: float = 30.0) -> FitResult:
     """Fit the unknown parameters of ``source`` to ``data``.
 
     Parameters
@@ -44,6 +47,12 @@ def fit_model(source: Any, data: Any = None, config: FitConfig | str | os.PathLi
         Seed of the simulated data (and of the networks when ``config`` is None).
     progress : callable, optional
         Passed to :func:`~rpinn.learning.fit.fit`.
+    refine : ``"output-error"`` (default) or ``"none"``
+        After the R-PINN, refine its estimates by output-error least squares on the model's
+        simulator (:func:`rpinn.learning.refinement.refine`; needs a model, not a bundle alone).
+        The result keeps both sets of estimates and says which it reports and why.
+    refine_seconds : float
+        Time budget of the refinement.
 
     Raises
     ------
@@ -63,8 +72,13 @@ def fit_model(source: Any, data: Any = None, config: FitConfig | str | os.PathLi
     elif not isinstance(config, FitConfig):
         config = FitConfig.from_file(config)
     config = config.validate()
+    if refine not in REFINE_MODES:
+        raise TrainingError(f"unknown refinement {refine!r}", where="option refine",
+                            fix=f"use one of {', '.join(REFINE_MODES)}")
     bundle = source if isinstance(source, ArrBundle) else source.derive()
-    return fit(bundle, _data(source, bundle, data, seed), config, progress=progress)
+    data = _data(source, bundle, data, seed)
+    result = fit(bundle, data, config, progress=progress)
+    return refine_result(result, source, data, mode=refine, seconds=refine_seconds)
 
 
 def _data(source: Any, bundle: ArrBundle, data: Any, seed: int):

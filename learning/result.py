@@ -36,15 +36,39 @@ class FitResult:
     measured: dict[str, np.ndarray] = field(default_factory=dict)
     t: np.ndarray | None = None
     stopped: str | None = None
+    #: which estimates ``estimates`` holds ("rpinn" or "output-error") and why (:mod:`.refinement`)
+    reported: str = "rpinn"
+    reason: str = ""
+    rpinn_estimates: dict[str, float] = field(default_factory=dict)
+    refinement: dict[str, Any] | None = None
+    std_errors: dict[str, float | None] = field(default_factory=dict)
+    covariance: dict[str, dict[str, float]] = field(default_factory=dict)
+    #: per parameter: True/False/None (unknown), and the status "globally"|"locally"|"non"|"unknown"
+    identifiable: dict[str, bool | None] = field(default_factory=dict)
+    status: dict[str, str] = field(default_factory=dict)
+    identifiability: dict[str, Any] | None = None
+    combinations: list[dict[str, Any]] = field(default_factory=list)
 
     def rel_errors(self) -> dict[str, float | None]:
         return {k: rel_error(v, self.true.get(k)) for k, v in self.estimates.items()}
 
     def to_dict(self) -> dict[str, Any]:
         errs = self.rel_errors()
+        params = {}
+        for k, v in self.estimates.items():
+            hidden = self.identifiable.get(k) is False
+            params[k] = {"estimate": None if hidden else v, "true": self.true.get(k),
+                         "rel_error": None if hidden else errs[k], "identifiable": self.identifiable.get(k),
+                         "status": self.status.get(k, "unknown"), "std_error": self.std_errors.get(k),
+                         "rpinn_estimate": None if hidden else self.rpinn_estimates.get(k, v)}
         return {
-            "parameters": {k: {"estimate": v, "true": self.true.get(k), "rel_error": errs[k]}
-                           for k, v in self.estimates.items()},
+            "parameters": params,
+            "reported": self.reported,
+            "reason": self.reason,
+            "identifiable_combinations": self.combinations,
+            "warnings": list(self.warnings),
+            "refinement": self.refinement,
+            "identifiability": self.identifiability,
             "seconds": self.seconds,
             "epochs": self.epochs,
             "history": self.history,
@@ -65,14 +89,28 @@ class FitResult:
         return json.dumps(clean(self.to_dict()), indent=2, sort_keys=False) + "\n"
 
     def table(self) -> str:
-        """The final table: parameter, estimate, true value, relative error."""
-        rows = [("parameter", "estimate", "true", "rel. error")]
+        """The final table: parameter, estimate, standard error, true value, relative error.
+
+        A parameter that is not identifiable shows "not identifiable" instead of a number; its
+        identifiable combinations follow the table.
+        """
+        rows = [("parameter", "estimate", "std. error", "true", "rel. error")]
         for k, v in self.estimates.items():
-            tr, er = self.true.get(k), self.rel_errors()[k]
-            rows.append((k, f"{v:.6g}", "-" if tr is None else f"{tr:.6g}", "-" if er is None else f"{100 * er:.3f} %"))
-        w = [max(len(r[i]) for r in rows) for i in range(4)]
+            tr, er, se = self.true.get(k), self.rel_errors()[k], self.std_errors.get(k)
+            if self.identifiable.get(k) is False:
+                rows.append((k, "not identifiable", "-", "-" if tr is None else f"{tr:.6g}", "-"))
+                continue
+            rows.append((k, f"{v:.6g}", "-" if se is None or not math.isfinite(se) else f"{se:.2g}",
+                         "-" if tr is None else f"{tr:.6g}", "-" if er is None else f"{100 * er:.3f} %"))
+        w = [max(len(r[i]) for r in rows) for i in range(5)]
         lines = ["  ".join(c.ljust(w[i]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(r)) for r in rows]
         lines.insert(1, "  ".join("-" * x for x in w))
+        for c in self.combinations:
+            if c.get("estimate") is not None and any(self.identifiable.get(n) is False for n in c["parameters"]):
+                se = c.get("std_error")
+                lines.append(f"identifiable: {c['text']} = {c['estimate']:.6g}"
+                             + (f" (std. error {se:.2g})" if se is not None else ""))
         lines.append(f"{self.method}: {self.epochs} epochs in {self.seconds:.1f} s"
-                     + (f" (stopped: {self.stopped})" if self.stopped else ""))
+                     + (f" (stopped: {self.stopped})" if self.stopped else "")
+                     + (f"; reported: {self.reported} estimates ({self.reason})" if self.reason else ""))
         return "\n".join(lines)

@@ -25,7 +25,9 @@ def test_rpinn_recovers_lag_parameters(bundle, data):
     assert r.config["variable_projection"] is True
     assert r.config["arr_evaluation"] == "monomial basis"
     d = r.to_dict()
-    assert set(d) == {"parameters", "seconds", "epochs", "history", "config"}
+    assert set(d) == {"parameters", "seconds", "epochs", "history", "config", "reported", "reason", "warnings",
+                      "identifiable_combinations", "refinement", "identifiability"}
+    assert set(d["parameters"]["a"]) >= {"estimate", "identifiable", "status", "std_error", "rpinn_estimate"}
     assert d["parameters"]["a"]["true"] == TRUE_A
     assert math.isclose(d["parameters"]["a"]["rel_error"], abs(r.estimates["a"] - TRUE_A) / TRUE_A)
     assert len(d["history"]["loss"]) == d["epochs"] == r.epochs

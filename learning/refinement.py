@@ -1,0 +1,177 @@
+"""After the R-PINN: output-error refinement, identifiability, uncertainty and model-mismatch diagnostics.
+
+The R-PINN needs no initial state and no good guess: it is the robust start.
+Its estimates are then refined by output-error least squares on the model's own
+simulator (``source.refine(data, start)``, i.e.
+:func:`rpinn.elimination.simulation.refine.refine_output_error`: parameters and
+initial state, residuals in units of each output's noise level), which gives
+the statistical efficiency. ``learning/`` never imports the symbolic engine,
+so the model is duck-typed: a bundle alone has no simulator, and the R-PINN
+estimates are then reported with a warning.
+
+Which estimates are reported: the refined ones when they explain the data at
+least as well as the R-PINN's (the output-error cost at the R-PINN estimates,
+with only the initial state fitted, against the refined cost); the result keeps
+both and says which and why. A *model-mismatch* warning is raised when the
+reported fit leaves output residuals well above the data's noise level
+(:data:`MISMATCH_RMS` noise standard deviations).
+
+Identifiability comes from the bundle (``bundle.identifiability``, computed by
+the symbolic side): a parameter that is not identifiable is never reported as
+an estimate; its identifiable combinations are, with their values (and standard
+errors by the delta method when a covariance is known).
+"""
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from typing import Any, Mapping
+
+from rpinn.elimination.arr import ArrBundle, RpinnError, fold
+
+from .result import FitResult
+
+REFINE_MODES = ("output-error", "none")
+"""``--refine`` choices: output-error least squares after the R-PINN (default), or none."""
+
+MISMATCH_RMS = 3.0
+"""Output residual RMS, in noise standard deviations, above which the model is suspected not to fit."""
+
+__all__ = ["REFINE_MODES", "MISMATCH_RMS", "annotate", "combine", "refine", "evaluate"]
+
+
+def evaluate(node: dict, values: Mapping[str, float]) -> float:
+    """A parameter expression (``par``/``num`` nodes) at ``values``."""
+    return float(fold(node, num=lambda f: float(Fraction(f)), sig=_no_signal, par=lambda n: float(values[n]),
+                      const=_no_signal, add=lambda a: math.fsum(a), mul=math.prod, pow=lambda b, e: b ** e))
+
+
+def _no_signal(*_):
+    raise ValueError("a parameter combination holds a signal or constant")
+
+
+def _fmt_rms(rms: Mapping[str, float]) -> str:
+    return ", ".join(f"{k} {v:.3g}" for k, v in rms.items() if v is not None) or "-"
+
+
+def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-error",
+           seconds: float = 30.0) -> FitResult:
+    """Refine ``result`` in place by output error on ``source``'s simulator (see the module docstring)."""
+    result.rpinn_estimates = dict(result.estimates)
+    if mode == "none":
+        result.reported, result.reason = "rpinn", "refinement switched off (refine = none)"
+        return result
+    if mode not in REFINE_MODES:
+        raise ValueError(f"unknown refinement {mode!r}")
+    if not hasattr(source, "refine"):
+        result.reported = "rpinn"
+        result.reason = "no model to simulate (a bundle alone): the output-error refinement needs the model"
+        result.warnings.append("output-error refinement skipped: " + result.reason)
+        return result
+    start = {k: v for k, v in result.estimates.items() if v is not None and math.isfinite(v)}
+    try:
+        base = source.refine(data, start, free=(), seconds=seconds / 3)
+        ref = source.refine(data, start, seconds=seconds)
+    except RpinnError as exc:
+        result.reported = "rpinn"
+        result.reason = f"the output-error refinement failed ({exc.what})"
+        result.warnings.append(result.reason + ": reporting the R-PINN estimates")
+        return result
+    info = ref.to_dict()
+    info["rpinn_cost"], info["rpinn_rms"] = _clean(base.cost), {k: _clean(v) for k, v in base.rms.items()}
+    result.refinement = info
+    better = math.isfinite(ref.cost) and (not math.isfinite(base.cost) or ref.cost <= base.cost)
+    if better:
+        result.estimates = {k: float(ref.estimates.get(k, v)) for k, v in result.estimates.items()}
+        result.std_errors = {k: ref.std_errors.get(k) for k in result.estimates}
+        result.covariance = {k: dict(row) for k, row in ref.covariance.items()}
+        result.reported = "output-error"
+        result.reason = (f"the refined fit explains the data better: output RMS {_fmt_rms(base.rms)} -> "
+                         f"{_fmt_rms(ref.rms)} noise levels" + ("" if ref.success else f" ({ref.message})"))
+        rms = ref.rms
+    else:
+        result.reported = "rpinn"
+        result.reason = (f"the refinement did not lower the output error ({ref.message}): output RMS "
+                         f"{_fmt_rms(base.rms)} at the R-PINN estimates")
+        rms = base.rms
+    worst = max((v for v in rms.values() if v is not None and math.isfinite(v)), default=None)
+    if worst is not None and worst > MISMATCH_RMS:
+        bad = ", ".join(f"{k} ({v:.3g} x its noise level)" for k, v in rms.items()
+                        if v is not None and math.isfinite(v) and v > MISMATCH_RMS)
+        result.warnings.append(f"model mismatch: the fitted model leaves output residuals far above the data's "
+                               f"noise: {bad}; check the model's equations against the data")
+    return combine(result)
+
+
+def _clean(v):
+    return v if v is None or math.isfinite(v) else None
+
+
+def annotate(result: FitResult, bundle: ArrBundle) -> FitResult:
+    """Identifiability of every parameter and the identifiable combinations' values, in place."""
+    ident = getattr(bundle, "identifiability", None) or {}
+    statuses = ident.get("parameters") if isinstance(ident.get("parameters"), dict) else {}
+    in_arrs = set().union(*(set(a.parameters) for a in bundle.arrs)) if bundle.arrs else set()
+    result.identifiability = ident or None
+    for name in result.estimates:
+        st = (statuses.get(name) or {}).get("status")
+        if st is not None:
+            result.identifiable[name] = st in ("globally", "locally")
+            result.status[name] = st
+        elif name not in in_arrs:
+            result.identifiable[name] = False
+            result.status[name] = "non"
+        else:
+            result.identifiable[name] = None
+            result.status[name] = "unknown"
+    if ident.get("error"):
+        result.warnings.append(f"identifiability was not assessed ({ident['error']})")
+    combine(result)
+    in_combos = result.combinations
+    for name, ok in result.identifiable.items():
+        if ok is False:
+            mine = [f"{c['text']} = {c['estimate']:.6g}" for c in in_combos
+                    if name in c["parameters"] and c["estimate"] is not None]
+            why = "it is in no selected ARR" if name not in in_arrs else "the outputs do not determine it"
+            result.warnings.append(f"parameter {name} is not identifiable ({why}): no estimate is reported"
+                                   + (f"; identifiable: {', '.join(mine)}" if mine else ""))
+    return result
+
+
+def combine(result: FitResult) -> FitResult:
+    """The identifiable combinations (``result.identifiability``) at the current estimates, in place."""
+    ident = result.identifiability or {}
+    combos = []
+    for c in ident.get("combinations") or []:
+        try:
+            value = evaluate(c["numerator"], result.estimates) / evaluate(c["denominator"], result.estimates)
+        except (KeyError, ValueError, ZeroDivisionError, TypeError, OverflowError):
+            value = None
+        combos.append({"text": c.get("text", ""), "parameters": list(c.get("parameters", [])), "estimate": value,
+                       "std_error": _delta_std(c, result)})
+    result.combinations = combos
+    return result
+
+
+def _delta_std(combo: dict, result: FitResult) -> float | None:
+    """Standard error of a combination by the delta method (central differences), or None."""
+    cov = result.covariance
+    if not cov:
+        return None
+    names = [n for n in combo.get("parameters", []) if n in cov]
+    if len(names) != len(combo.get("parameters", [])):
+        return None
+    f = lambda v: evaluate(combo["numerator"], v) / evaluate(combo["denominator"], v)
+    try:
+        grad = {}
+        for n in names:
+            h = 1e-6 * max(abs(result.estimates[n]), 1e-12)
+            up, dn = dict(result.estimates), dict(result.estimates)
+            up[n] += h
+            dn[n] -= h
+            grad[n] = (f(up) - f(dn)) / (2 * h)
+        var = sum(grad[a] * grad[b] * (cov[a].get(b) if cov[a].get(b) is not None else math.inf)
+                  for a in names for b in names)
+    except (KeyError, ValueError, ZeroDivisionError, TypeError, OverflowError):
+        return None
+    return math.sqrt(var) if math.isfinite(var) and var >= 0 else None
