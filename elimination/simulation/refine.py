@@ -54,7 +54,8 @@ class Refinement:
     ``estimates`` every model parameter (fixed ones at their start value), ``initial_states``
     the estimated initial state by label (``x``, ``der(x)``), ``std_errors`` and ``covariance``
     over the estimated variables (parameters then initial states; ``inf`` where the data do not
-    determine it), ``rms`` per output in units of its ``noise`` level, ``cost`` half the sum of
+    determine it), ``rms`` per output in units of its ``noise`` level (and per input whose step
+    levels were estimated, its samples against ``input_levels``), ``cost`` half the sum of
     squared normalised residuals, ``inputs`` how each input was rebuilt from its samples.
     """
 
@@ -74,6 +75,7 @@ class Refinement:
     start: dict[str, float] = field(default_factory=dict)
     at_bounds: tuple[str, ...] = ()
     n_samples: int = 0
+    input_levels: dict[str, list[float]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-safe dictionary (non-finite numbers become ``None``)."""
@@ -89,6 +91,7 @@ class Refinement:
             "noise": {k: f(v) for k, v in self.noise.items()}, "inputs": dict(self.inputs),
             "start": {k: f(v) for k, v in self.start.items()}, "at_bounds": list(self.at_bounds),
             "n_samples": int(self.n_samples),
+            "input_levels": {k: [f(v) for v in vs] for k, vs in self.input_levels.items()},
         }
 
 
@@ -97,13 +100,37 @@ def _finite(v):
     return v if math.isfinite(v) else None
 
 
+@dataclass(frozen=True)
+class _Level:
+    """One segment level of a step input, estimated with its own samples as measurements."""
+
+    signal: int
+    a: int
+    b: int
+    samples: np.ndarray
+    sigma: float
+
+
 class _Problem:
-    """Scaled variables ``z = x / scale`` over (free parameters, initial states)."""
+    """Scaled variables ``z = x / scale`` over (free parameters, initial states, input levels)."""
 
     def __init__(self, replay: Replay, fixed: dict[str, float], free: Sequence[str], x0_labels: Sequence[str],
-                 measured: Mapping[str, np.ndarray] | None, sigmas: Mapping[str, float]):
+                 measured: Mapping[str, np.ndarray] | None, sigmas: Mapping[str, float],
+                 fixed_x0: Sequence[float] = (), input_sigmas: Mapping[str, float] | None = None):
         self.replay, self.fixed, self.free, self.x0_labels = replay, fixed, tuple(free), tuple(x0_labels)
-        self.names = self.free + self.x0_labels
+        self.fixed_x0 = [float(v) for v in fixed_x0]
+        self.levels: list[_Level] = []
+        level_names = []
+        for i, sgl in enumerate(replay.signals):
+            sig_u = (input_sigmas or {}).get(sgl.name, 0.0)
+            if sgl.name not in replay.segments or not sig_u > 0:
+                continue
+            raw = replay.samples[sgl.name]
+            for j, (a, b) in enumerate(replay.segments[sgl.name]):
+                self.levels.append(_Level(i, a, b, raw[a:b], float(sig_u)))
+                level_names.append(f"{sgl.name}[{j}]")
+        self.n_core = len(self.free) + len(self.x0_labels)
+        self.names = self.free + self.x0_labels + tuple(level_names)
         self.outputs = tuple(sigmas)
         self.sigmas = {y: float(sigmas[y]) for y in self.outputs}
         n = replay.t.size
@@ -116,10 +143,18 @@ class _Problem:
         self.scale = np.ones(len(self.names))
         self.nfev = 0
 
+    def start_levels(self) -> list[float]:
+        return [float(self.replay.signals[lv.signal].values[lv.a]) for lv in self.levels]
+
     def unpack(self, x: np.ndarray) -> tuple[dict[str, float], list[float]]:
+        """Parameters and initial state of ``x``; sets the input levels in the replay's signals."""
+        nf, nc = len(self.free), self.n_core
         params = dict(self.fixed)
-        params.update({p: float(v) for p, v in zip(self.free, x[:len(self.free)])})
-        return params, [float(v) for v in x[len(self.free):]]
+        params.update({p: float(v) for p, v in zip(self.free, x[:nf])})
+        x0 = [float(v) for v in x[nf:nc]] if self.x0_labels else list(self.fixed_x0)
+        for lv, v in zip(self.levels, x[nc:]):
+            self.replay.signals[lv.signal].values[lv.a:lv.b] = float(v)
+        return params, x0
 
     def simulate(self, x: np.ndarray):
         params, x0 = self.unpack(x)
@@ -130,7 +165,8 @@ class _Problem:
             return None, exc.k
 
     def residual(self, z: np.ndarray, raw: bool = False) -> np.ndarray:
-        out, k = self.simulate(np.asarray(z) * self.scale)
+        x = np.asarray(z) * self.scale
+        out, k = self.simulate(x)
         parts = []
         for y in self.outputs:
             m = self.mask[y]
@@ -141,6 +177,8 @@ class _Problem:
             else:
                 r = (out[y] - self.data[y]) / self.sigmas[y] if not raw else out[y] / self.sigmas[y]
             parts.append(r[m])
+        for lv, v in zip(self.levels, x[self.n_core:]):
+            parts.append((np.full(lv.b - lv.a, v) - (0.0 if raw else lv.samples)) / lv.sigma)
         return np.concatenate(parts)
 
     def split(self, r: np.ndarray) -> dict[str, np.ndarray]:
@@ -148,6 +186,10 @@ class _Problem:
         for y in self.outputs:
             n = int(self.mask[y].sum())
             out[y], i = r[i:i + n], i + n
+        for lv in self.levels:   # the input samples against the estimated levels, per input
+            name = self.replay.signals[lv.signal].name
+            n = lv.b - lv.a
+            out[name], i = np.concatenate([out.get(name, np.zeros(0)), r[i:i + n]]), i + n
         return out
 
 
@@ -200,7 +242,8 @@ def _noise(data, outputs, t) -> dict[str, float]:
 def refine_output_error(model, data, start: Mapping[str, float], *, initial_states: Mapping[str, float] | None = None,
                         seconds: float = 30.0, free: Sequence[str] | None = None,
                         sigmas: Mapping[str, float] | None = None, estimate_initial: bool = True,
-                        solver: str | None = None, max_nfev: int | None = None) -> Refinement:
+                        solver: str | None = None, max_nfev: int | None = None,
+                        input_levels: bool = True, estimate_inputs: bool = True) -> Refinement:
     """Refine ``start`` by output-error least squares on ``data`` (see the module docstring).
 
     Parameters
@@ -221,6 +264,16 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         Known noise levels; default: estimated from the data.
     estimate_initial : bool
         Estimate the initial state too (default), or keep it at its start value.
+    solver : ``rk4`` or ``scipy`` (default: the model's ``simulation.solver``).
+    max_nfev : int
+        Limit of residual evaluations of the least-squares solver (default 200; Jacobians extra).
+    input_levels : bool
+        Replace a step input's flat segments by their means (default; see :mod:`.replay`), or
+        drive the model with the raw held samples.
+    estimate_inputs : bool
+        Estimate the segment levels of a step input too (default), each with its own samples as
+        measurements (noise level estimated from them): the errors-in-variables estimate, which
+        keeps the input's measurement noise out of the parameters.
     """
     t_begin = time.perf_counter()
     outputs = tuple(y for y in model.outputs if y in data.outputs)
@@ -233,7 +286,8 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     if unknown:
         raise DataError(f"{unknown[0]} is not a parameter of {model.name}", where="free",
                         fix=f"choose among {', '.join(model.parameters)}")
-    replay = Replay.build(model, data.t, data.inputs, getattr(data, "jump_times", None), data.outputs, solver)
+    replay = Replay.build(model, data.t, data.inputs, getattr(data, "jump_times", None), data.outputs, solver,
+                          input_levels)
     x0 = replay.initial_guess(data.outputs)
     for k, v in (initial_states or {}).items():
         k = state_label(k)
@@ -245,10 +299,13 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     labels = replay.labels if estimate_initial else ()
     fixed = {p: v for p, v in values.items() if p not in free}
     fixed_x0 = [x0[lab] for lab in replay.labels]
-    problem = _Problem(replay, fixed, free, labels, data.outputs, {y: sig[y] for y in outputs})
-    if not estimate_initial:
-        problem.unpack = _fixed_initial(problem, fixed_x0)
-    x_start = np.array([values[p] for p in free] + [x0[lab] for lab in labels], dtype=float)
+    in_sig = {}
+    if estimate_inputs:
+        in_sig = {u: noise_level(replay.samples[u]) for u in replay.segments}
+    problem = _Problem(replay, fixed, free, labels, data.outputs, {y: sig[y] for y in outputs},
+                       () if estimate_initial else fixed_x0, in_sig)
+    x_start = np.array([values[p] for p in free] + [x0[lab] for lab in labels] + problem.start_levels(),
+                       dtype=float)
     lo = np.full(x_start.size, -np.inf)
     hi = np.full(x_start.size, np.inf)
     for i, p in enumerate(free):
@@ -257,7 +314,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         hi[i] = np.inf if b[1] is None else float(b[1])
     x_start = _inside(x_start, lo, hi)
     x_start, note = _simulable_start(problem, replay, x_start, labels, data.outputs)
-    problem.scale = _scales(problem, x_start, len(free))
+    problem.scale = _scales(problem, x_start)
     z0 = x_start / problem.scale
     zlo, zhi = lo / problem.scale, hi / problem.scale
 
@@ -320,9 +377,12 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
                    "there); " + (message or "")).rstrip("; ")
     if note:
         message = f"{note}; {message}" if message else note
-    names = problem.names
+    names = problem.names[:problem.n_core]
     std = {nm: (math.sqrt(cov[i, i]) if math.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf)
            for i, nm in enumerate(names)}
+    levels: dict[str, list[float]] = {}
+    for lv, v in zip(problem.levels, x[problem.n_core:]):
+        levels.setdefault(replay.signals[lv.signal].name, []).append(float(v))
     parts = problem.split(r)
     rms = {y: float(np.sqrt(np.mean(v ** 2))) if v.size else math.nan for y, v in parts.items()}
     at_bounds = tuple(p for i, p in enumerate(free)
@@ -334,7 +394,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         rms=rms, cost=float(best["cost"] if math.isfinite(best["cost"]) else 0.5 * float(r @ r)),
         success=success, message=message, nfev=problem.nfev, seconds=time.perf_counter() - t_begin,
         free=free, noise=dict(problem.sigmas), inputs=dict(replay.reconstruction), start=dict(values),
-        at_bounds=at_bounds, n_samples=int(n_res))
+        at_bounds=at_bounds, n_samples=int(n_res), input_levels=levels)
 
 
 def _simulable_start(problem: _Problem, replay: Replay, x: np.ndarray, labels, outputs):
@@ -347,7 +407,7 @@ def _simulable_start(problem: _Problem, replay: Replay, x: np.ndarray, labels, o
                         ("the model's simulation.initial", replay.initial_guess(None)),
                         ("zeros", {lab: 0.0 for lab in labels})):
         y = x.copy()
-        y[n_free:] = [guess[lab] for lab in labels]
+        y[n_free:problem.n_core] = [guess[lab] for lab in labels]
         if problem.simulate(y)[0] is not None:
             return y, (f"the model does not simulate from the given initial state; the refinement started "
                        f"from the initial state of {what}")
@@ -358,14 +418,6 @@ def _timed(problem: _Problem, z, deadline: float) -> np.ndarray:
     if time.perf_counter() > deadline:
         raise _OutOfTime
     return problem.residual(z)
-
-
-def _fixed_initial(problem: _Problem, x0: list[float]):
-    def unpack(x):
-        params = dict(problem.fixed)
-        params.update({p: float(v) for p, v in zip(problem.free, x[:len(problem.free)])})
-        return params, list(x0)
-    return unpack
 
 
 def _inside(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -383,17 +435,19 @@ def _inside(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return x
 
 
-def _scales(problem: _Problem, x: np.ndarray, n_free: int) -> np.ndarray:
-    """Parameters scale by their start value, initial states by the size of their trajectory."""
+def _scales(problem: _Problem, x: np.ndarray) -> np.ndarray:
+    """Parameters and input levels scale by their start value, initial states by the size of their
+    trajectory."""
     scale = np.array([abs(v) if v != 0 else 1.0 for v in x], dtype=float)
-    if x.size > n_free:
+    n_free = len(problem.free)
+    if problem.x0_labels:
         replay = problem.replay
         params, x0 = problem.unpack(x)
         try:
             traj = _state_sizes(replay, params, x0)
         except Exception:  # a start that does not simulate: fall back on the values
             traj = None
-        for i in range(n_free, x.size):
+        for i in range(n_free, problem.n_core):
             size = traj[i - n_free] if traj is not None else 0.0
             scale[i] = max(abs(x[i]), size) or 1.0
     return scale
@@ -416,14 +470,17 @@ def _state_sizes(replay: Replay, params, x0) -> list[float]:
 def cramer_rao(model, t, inputs: Mapping[str, np.ndarray], true_params: Mapping[str, float],
                true_initial: Mapping[str, float], sigmas: Mapping[str, float], *,
                jump_times: Mapping[str, Sequence[float]] | None = None, free: Sequence[str] | None = None,
-               estimate_initial: bool = True) -> dict[str, float]:
+               estimate_initial: bool = True, input_sigmas: Mapping[str, float] | None = None) -> dict[str, float]:
     """Cramér–Rao standard deviations: ``sqrt(diag(F⁻¹))``, ``F = Σ_y S_yᵀ S_y / σ_y²``.
 
     ``S_y`` are the sensitivities of output ``y`` at the true values (central differences of
     the replayed model, driven by ``inputs``: pass the clean inputs of a simulation). With
     ``estimate_initial`` (default) the initial states are nuisance parameters, as in
-    :func:`refine_output_error`, and their bounds are returned too. ``inf`` marks a variable
-    the outputs do not determine.
+    :func:`refine_output_error`, and their bounds are returned too. ``input_sigmas``
+    ({input: noise std}) makes the levels of each step input (``jump_times``) nuisance
+    parameters too, measured by their noisy samples: the bound when the input is measured with
+    noise (errors in variables); without it the input is known exactly. ``inf`` marks a
+    variable the outputs do not determine.
     """
     replay = Replay.build(model, t, inputs, jump_times)
     free = tuple(model.parameters) if free is None else tuple(free)
@@ -438,14 +495,12 @@ def cramer_rao(model, t, inputs: Mapping[str, np.ndarray], true_params: Mapping[
     values = {p: float(true_params[p]) for p in model.parameters}
     labels = replay.labels if estimate_initial else ()
     problem = _Problem(replay, {p: v for p, v in values.items() if p not in free}, free, labels, None,
-                       {y: sigmas[y] for y in outputs})
-    if not estimate_initial:
-        problem.unpack = _fixed_initial(problem, [x0[lab] for lab in replay.labels])
-    x = np.array([values[p] for p in free] + [x0[lab] for lab in labels], dtype=float)
-    problem.scale = _scales(problem, x, len(free))
+                       {y: sigmas[y] for y in outputs}, [x0[lab] for lab in replay.labels], input_sigmas)
+    x = np.array([values[p] for p in free] + [x0[lab] for lab in labels] + problem.start_levels(), dtype=float)
+    problem.scale = _scales(problem, x)
     z = x / problem.scale
     fun = lambda zz: problem.residual(zz, raw=True)  # noqa: E731
     J = _jacobian(problem, z, fun(z), 1e-5, central=True, fun=fun)
     cov = _covariance(J, 1.0, problem.scale)
     return {nm: (math.sqrt(cov[i, i]) if math.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf)
-            for i, nm in enumerate(problem.names)}
+            for i, nm in enumerate(problem.names[:problem.n_core])}

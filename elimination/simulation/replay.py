@@ -78,8 +78,10 @@ def _segments(n: int, t: np.ndarray, jumps) -> list[tuple[int, int]]:
     return list(zip(bounds, bounds[1:]))
 
 
-def input_signal(name: str, t: np.ndarray, values: np.ndarray, jumps) -> tuple[Signal, str]:
-    """The signal rebuilt from samples (see the module docstring) and how: levels, hold or linear."""
+def input_signal(name: str, t: np.ndarray, values: np.ndarray, jumps, levels: bool = True) -> tuple[Signal, str]:
+    """The signal rebuilt from samples (see the module docstring) and how: levels, hold or linear.
+
+    ``levels=False`` never averages a segment (the raw samples are held)."""
     v = np.asarray(values, dtype=float)
     if not np.all(np.isfinite(v)):
         raise DataError(f"input {name} has missing or non-finite samples", where=f"column {name}",
@@ -89,7 +91,7 @@ def input_signal(name: str, t: np.ndarray, values: np.ndarray, jumps) -> tuple[S
         segs = _segments(len(v), t, jumps)
         sigma = noise_level(v, t)
         tol = 1.5 * sigma + 1e-9 * (float(np.max(np.abs(v))) + 1e-300)
-        flat = all(float(np.std(v[a:b])) <= tol for a, b in segs)
+        flat = levels and all(float(np.std(v[a:b])) <= tol for a, b in segs)
         if flat:
             values = np.empty_like(v)
             for a, b in segs:
@@ -109,7 +111,8 @@ class Replay:
     """The compiled model on a measured record (see the module docstring).
 
     ``labels`` names the initial-state components (``system.ode``: each state and its
-    derivatives below the model's highest order, e.g. ``x``, ``der(x)``).
+    derivatives below the model's highest order, e.g. ``x``, ``der(x)``); ``segments`` the
+    sample ranges of each input rebuilt as levels, ``samples`` the measured input samples.
     """
 
     model: Any
@@ -122,10 +125,13 @@ class Replay:
     scipy: dict
     z_guess: list
     declared: dict[str, float]
+    segments: dict[str, list[tuple[int, int]]]
+    samples: dict[str, np.ndarray]
 
     @classmethod
     def build(cls, model, t, inputs: Mapping[str, np.ndarray], jump_times: Mapping[str, Any] | None = None,
-              outputs: Mapping[str, np.ndarray] | None = None, solver: str | None = None) -> "Replay":
+              outputs: Mapping[str, np.ndarray] | None = None, solver: str | None = None,
+              levels: bool = True) -> "Replay":
         t = np.asarray(t, dtype=float)
         if t.ndim != 1 or t.size < 3:
             raise DataError("the record needs at least 3 samples", where="column t", fix="give a longer record")
@@ -137,7 +143,7 @@ class Replay:
         sim_inputs = sim.get("inputs") or {}
         driven = tuple(z for z in model.algebraic if z in sim_inputs or z in inputs)
         jump_times = jump_times or {}
-        signals, how = [], {}
+        signals, how, segments, samples = [], {}, {}, {}
         for u in tuple(model.inputs) + driven:
             if u in inputs:
                 values = inputs[u]
@@ -150,8 +156,11 @@ class Replay:
             if len(values) != t.size:
                 raise DataError(f"signal {u} has {len(values)} samples for {t.size} times", where=f"column {u}",
                                 fix="give every signal on the same time grid")
-            s, how[u] = input_signal(u, t, values, list(jump_times.get(u) or ()))
+            s, how[u] = input_signal(u, t, values, list(jump_times.get(u) or ()), levels)
             signals.append(s)
+            samples[u] = np.asarray(values, dtype=float)
+            if how[u] == "levels":
+                segments[u] = _segments(t.size, t, jump_times[u])
         system = compile_model(model, driven)
         solver_v, limit, opts, declared, z_alg = "rk4", 1e9, {}, {}, {}
         try:
@@ -168,7 +177,8 @@ class Replay:
         if solver_v not in ("rk4", "scipy"):
             raise SimulationError(f"unknown solver {solver_v!r}", where="solver", fix="use rk4 or scipy")
         z_guess = [float(z_alg.get(z, math.nan)) for z in system.algebraic]
-        return cls(model, t, system, signals, how, solver_v, float(limit), opts, z_guess, declared)
+        return cls(model, t, system, signals, how, solver_v, float(limit), opts, z_guess, declared, segments,
+                   samples)
 
     @property
     def labels(self) -> tuple[str, ...]:

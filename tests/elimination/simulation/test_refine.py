@@ -18,11 +18,13 @@ def _off(true: dict, factor=0.2) -> dict:
     return {p: v * (1 + factor * (-1) ** i) for i, (p, v) in enumerate(sorted(true.items()))}
 
 
-def _bound(model, record) -> dict:
+def _bound(model, record, noisy_input=True) -> dict:
+    """The Cramér–Rao bound; with ``noisy_input`` the step levels are measured by the noisy input
+    samples (errors in variables, what the refinement estimates), else the input is known."""
     sim = record.meta
-    initial = {k: v for k, v in sim["initial"].items()}
     return cramer_rao(model, record.t, {u: record.clean[u] for u in model.inputs}, model.true_parameters(),
-                      initial, {y: sim["noise_sigma"][y] for y in model.outputs}, jump_times=record.jump_times)
+                      sim["initial"], {y: sim["noise_sigma"][y] for y in model.outputs}, jump_times=record.jump_times,
+                      input_sigmas={u: sim["noise_sigma"][u] for u in model.inputs} if noisy_input else None)
 
 
 @pytest.fixture(scope="module")
@@ -45,10 +47,13 @@ def test_friction_reaches_the_cramer_rao_bound(friction):
     true = model.true_parameters()
     for p, v in true.items():
         assert abs(res.estimates[p] - v) < 4 * cr[p], (p, res.estimates[p], cr[p])
-    # the bound of the issue: alpha 0.07 %, b1 0.017 % (one standard deviation)
-    assert cr["alpha"] / true["alpha"] == pytest.approx(7e-4, rel=0.15)
-    assert cr["b1"] / true["b1"] == pytest.approx(1.7e-4, rel=0.15)
-    for y, r in res.rms.items():
+    # the bound of the issue, for a known input: alpha 0.07 %, b1 0.017 % (one standard deviation)
+    known = _bound(model, record, noisy_input=False)
+    assert known["alpha"] / true["alpha"] == pytest.approx(7e-4, rel=0.15)
+    assert known["b1"] / true["b1"] == pytest.approx(1.7e-4, rel=0.15)
+    assert all(cr[p] > known[p] for p in true)   # the 50 dB input noise costs information
+    assert len(res.input_levels["U"]) == len(record.jump_times["U"]) + 1
+    for y, r in res.rms.items():   # y1, y2 and the input U (samples against its estimated levels)
         assert 0.9 < r < 1.1, (y, r)
     assert set(res.initial_states) == {"i", "w1", "w2"}
     assert res.inputs == {"U": "levels"}
@@ -93,9 +98,10 @@ def test_std_errors_agree_with_the_spread_over_seeds():
 def test_model_mismatch_shows_in_the_rms():
     """Data from the linear contact law, refined with the squared law: the outputs are not explained."""
     model = load("friction")
-    record = simulate(load("friction_linear"), seed=0)
+    record = simulate(load("friction_linear"), seed=0, t_end=0.5)
     res = refine_output_error(model, record, model.true_parameters(), seconds=8.0)
-    assert max(res.rms.values()) > 1.5, res.rms
+    assert set(res.rms) == {"y1", "y2", "U"}
+    assert max(res.rms.values()) > 1.2, res.rms   # 5000 samples: a consistent fit gives 1 ± 0.015
 
 
 def test_budget_exhaustion_returns_the_best_point():
@@ -112,7 +118,8 @@ def test_a_start_that_does_not_simulate_is_not_an_error():
     """w2(0) = 1000 makes the slip negative and the squared law blow up at once."""
     model = load("friction")
     record = simulate(model, seed=0)
-    res = refine_output_error(model, record, model.true_parameters(), initial_states={"w2": 1000.0}, seconds=8.0)
+    res = refine_output_error(model, record, model.true_parameters(), initial_states={"w2": 1000.0}, seconds=8.0,
+                              estimate_inputs=False)
     assert "does not simulate" in res.message
     assert res.initial_states["w2"] < 1.0 and all(r < 1.1 for r in res.rms.values())
 
@@ -125,6 +132,8 @@ def test_free_subset_and_json(dae):
     assert res.estimates["d"] == start["d"] and res.estimates["c"] == start["c"]
     d = json.loads(json.dumps(res.to_dict(), allow_nan=False))
     assert d["estimates"]["k"] == res.estimates["k"] and d["inputs"] == {"u": "levels"}
+    fixed = refine_output_error(model, record, start, free=["k"], estimate_inputs=False)
+    assert fixed.input_levels == {} and set(fixed.std_errors) == set(res.std_errors)
 
 
 def test_unidentifiable_directions_get_infinite_std_errors():
