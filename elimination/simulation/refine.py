@@ -15,7 +15,7 @@ pseudo-inverse and every variable that has a component along them gets an infini
 error. :func:`cramer_rao` gives the bound for known noise at the true values (simulated data).
 
 A trial point at which the simulation fails (diverges, a Newton block fails) is not an error:
-its samples from the failure on get the residual :data:`PENALTY` (noise units), so the solver
+its samples from the failure on get the residual :data:`.output_error.PENALTY` (noise units), so the solver
 steps back. The ``seconds`` budget stops the solve at the best point so far (``success`` False,
 the message says so).
 
@@ -37,11 +37,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..arr import DataError
-from .replay import Replay, ReplayFailure, noise_level, state_label
-
-PENALTY = 1.0e3   # residual (in noise units) of each sample a failed simulation does not reach
-RANK_RTOL = 1.0e-8
-
+from .output_error import OutputErrorProblem, finite_jacobian, gauss_newton_covariance, variable_scales
+from .replay import Replay, noise_level, state_label
 
 class _OutOfTime(Exception):
     pass
@@ -98,133 +95,6 @@ class Refinement:
 def _finite(v):
     v = float(v)
     return v if math.isfinite(v) else None
-
-
-@dataclass(frozen=True)
-class _Level:
-    """One segment level of a step input, estimated with its own samples as measurements."""
-
-    signal: int
-    a: int
-    b: int
-    samples: np.ndarray
-    sigma: float
-
-
-class _Problem:
-    """Scaled variables ``z = x / scale`` over (free parameters, initial states, input levels)."""
-
-    def __init__(self, replay: Replay, fixed: dict[str, float], free: Sequence[str], x0_labels: Sequence[str],
-                 measured: Mapping[str, np.ndarray] | None, sigmas: Mapping[str, float],
-                 fixed_x0: Sequence[float] = (), input_sigmas: Mapping[str, float] | None = None):
-        self.replay, self.fixed, self.free, self.x0_labels = replay, fixed, tuple(free), tuple(x0_labels)
-        self.fixed_x0 = [float(v) for v in fixed_x0]
-        self.levels: list[_Level] = []
-        level_names = []
-        for i, sgl in enumerate(replay.signals):
-            sig_u = (input_sigmas or {}).get(sgl.name, 0.0)
-            if sgl.name not in replay.segments or not sig_u > 0:
-                continue
-            raw = replay.samples[sgl.name]
-            for j, (a, b) in enumerate(replay.segments[sgl.name]):
-                self.levels.append(_Level(i, a, b, raw[a:b], float(sig_u)))
-                level_names.append(f"{sgl.name}[{j}]")
-        self.n_core = len(self.free) + len(self.x0_labels)
-        self.names = self.free + self.x0_labels + tuple(level_names)
-        self.outputs = tuple(sigmas)
-        self.sigmas = {y: float(sigmas[y]) for y in self.outputs}
-        n = replay.t.size
-        if measured is None:
-            self.data = {y: np.zeros(n) for y in self.outputs}
-            self.mask = {y: np.ones(n, dtype=bool) for y in self.outputs}
-        else:
-            self.data = {y: np.asarray(measured[y], dtype=float) for y in self.outputs}
-            self.mask = {y: np.isfinite(self.data[y]) for y in self.outputs}
-        self.scale = np.ones(len(self.names))
-        self.nfev = 0
-
-    def start_levels(self) -> list[float]:
-        return [float(self.replay.signals[lv.signal].values[lv.a]) for lv in self.levels]
-
-    def unpack(self, x: np.ndarray) -> tuple[dict[str, float], list[float]]:
-        """Parameters and initial state of ``x``; sets the input levels in the replay's signals."""
-        nf, nc = len(self.free), self.n_core
-        params = dict(self.fixed)
-        params.update({p: float(v) for p, v in zip(self.free, x[:nf])})
-        x0 = [float(v) for v in x[nf:nc]] if self.x0_labels else list(self.fixed_x0)
-        for lv, v in zip(self.levels, x[nc:]):
-            self.replay.signals[lv.signal].values[lv.a:lv.b] = float(v)
-        return params, x0
-
-    def simulate(self, x: np.ndarray):
-        params, x0 = self.unpack(x)
-        self.nfev += 1
-        try:
-            return self.replay.outputs(params, x0), None
-        except ReplayFailure as exc:
-            return None, exc.k
-
-    def residual(self, z: np.ndarray, raw: bool = False) -> np.ndarray:
-        x = np.asarray(z) * self.scale
-        out, k = self.simulate(x)
-        parts = []
-        for y in self.outputs:
-            m = self.mask[y]
-            if out is None:
-                r = np.full(self.replay.t.size, PENALTY)
-                if k:
-                    r[:k] = 0.0
-            else:
-                r = (out[y] - self.data[y]) / self.sigmas[y] if not raw else out[y] / self.sigmas[y]
-            parts.append(r[m])
-        for lv, v in zip(self.levels, x[self.n_core:]):
-            parts.append((np.full(lv.b - lv.a, v) - (0.0 if raw else lv.samples)) / lv.sigma)
-        return np.concatenate(parts)
-
-    def split(self, r: np.ndarray) -> dict[str, np.ndarray]:
-        out, i = {}, 0
-        for y in self.outputs:
-            n = int(self.mask[y].sum())
-            out[y], i = r[i:i + n], i + n
-        for lv in self.levels:   # the input samples against the estimated levels, per input
-            name = self.replay.signals[lv.signal].name
-            n = lv.b - lv.a
-            out[name], i = np.concatenate([out.get(name, np.zeros(0)), r[i:i + n]]), i + n
-        return out
-
-
-def _jacobian(problem: _Problem, z: np.ndarray, r0: np.ndarray, step: float, central: bool = False,
-              fun=None) -> np.ndarray:
-    fun = fun or problem.residual
-    J = np.empty((r0.size, z.size))
-    for j in range(z.size):
-        h = step * max(1.0, abs(z[j]))
-        zp = z.copy()
-        zp[j] += h
-        if central:
-            zm = z.copy()
-            zm[j] -= h
-            J[:, j] = (fun(zp) - fun(zm)) / (2 * h)
-        else:
-            J[:, j] = (fun(zp) - r0) / h
-    return J
-
-
-def _covariance(J: np.ndarray, s2: float, scale: np.ndarray) -> np.ndarray:
-    """``s² (JᵀJ)⁺`` in the original variables, with ``inf`` where a direction is undetermined."""
-    norms = np.linalg.norm(J, axis=0)
-    norms[norms == 0] = 1.0
-    U, sv, Vt = np.linalg.svd(J / norms, full_matrices=False)
-    keep = sv > RANK_RTOL * (sv[0] if sv.size else 0.0)
-    Vk = Vt[keep].T / sv[keep]
-    cov = s2 * (Vk @ Vk.T) / np.outer(norms, norms)
-    cov = cov * np.outer(scale, scale)
-    null = Vt[~keep]
-    if null.size:
-        bad = np.any(np.abs(null) > 1e-6, axis=0)
-        cov[bad, :] = np.inf
-        cov[:, bad] = np.inf
-    return cov
 
 
 def _noise(data, outputs, t) -> dict[str, float]:
@@ -302,7 +172,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     in_sig = {}
     if estimate_inputs:
         in_sig = {u: noise_level(replay.samples[u]) for u in replay.segments}
-    problem = _Problem(replay, fixed, free, labels, data.outputs, {y: sig[y] for y in outputs},
+    problem = OutputErrorProblem(replay, fixed, free, labels, data.outputs, {y: sig[y] for y in outputs},
                        () if estimate_initial else fixed_x0, in_sig)
     x_start = np.array([values[p] for p in free] + [x0[lab] for lab in labels] + problem.start_levels(),
                        dtype=float)
@@ -314,7 +184,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         hi[i] = np.inf if b[1] is None else float(b[1])
     x_start = _inside(x_start, lo, hi)
     x_start, note = _simulable_start(problem, replay, x_start, labels, data.outputs)
-    problem.scale = _scales(problem, x_start)
+    problem.scale = variable_scales(problem, x_start)
     z0 = x_start / problem.scale
     zlo, zhi = lo / problem.scale, hi / problem.scale
 
@@ -334,7 +204,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
 
     def jac(z):
         r0 = last["r"] if last["z"] is not None and np.array_equal(last["z"], z) else problem.residual(z)
-        J = _jacobian(problem, z, r0, 1e-7, fun=lambda zz: _timed(problem, zz, deadline))
+        J = finite_jacobian(problem, z, r0, 1e-7, fun=lambda zz: _timed(problem, zz, deadline))
         best["J"], best["Jz"] = J, z.copy()
         return J
 
@@ -365,10 +235,10 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         if best.get("Jz") is not None and np.array_equal(best["Jz"], z):
             J = best["J"]
         else:
-            J = _jacobian(problem, z, r, 1e-7)
+            J = finite_jacobian(problem, z, r, 1e-7)
     n_res, n_var = r.size, z.size
     s2 = float(r @ r) / max(n_res - n_var, 1)
-    cov = _covariance(J, s2, problem.scale) if n_var else np.zeros((0, 0))
+    cov = gauss_newton_covariance(J, s2, problem.scale) if n_var else np.zeros((0, 0))
     x = z * problem.scale
     params, x0_est = problem.unpack(x)
     if problem.simulate(x)[0] is None:
@@ -397,7 +267,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         at_bounds=at_bounds, n_samples=int(n_res), input_levels=levels)
 
 
-def _simulable_start(problem: _Problem, replay: Replay, x: np.ndarray, labels, outputs):
+def _simulable_start(problem: OutputErrorProblem, replay: Replay, x: np.ndarray, labels, outputs):
     """``x`` if the model simulates there; else ``x`` with the initial state from the data (then
     the declared one, then zeros); returns the start and a note saying what was replaced."""
     if problem.simulate(x)[0] is not None or not labels:
@@ -414,7 +284,7 @@ def _simulable_start(problem: _Problem, replay: Replay, x: np.ndarray, labels, o
     return x, "the model does not simulate from the start point"
 
 
-def _timed(problem: _Problem, z, deadline: float) -> np.ndarray:
+def _timed(problem: OutputErrorProblem, z, deadline: float) -> np.ndarray:
     if time.perf_counter() > deadline:
         raise _OutOfTime
     return problem.residual(z)
@@ -433,38 +303,6 @@ def _inside(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         if x[i] >= hi[i]:
             x[i] = hi[i] - margin
     return x
-
-
-def _scales(problem: _Problem, x: np.ndarray) -> np.ndarray:
-    """Parameters and input levels scale by their start value, initial states by the size of their
-    trajectory."""
-    scale = np.array([abs(v) if v != 0 else 1.0 for v in x], dtype=float)
-    n_free = len(problem.free)
-    if problem.x0_labels:
-        replay = problem.replay
-        params, x0 = problem.unpack(x)
-        try:
-            traj = _state_sizes(replay, params, x0)
-        except Exception:  # a start that does not simulate: fall back on the values
-            traj = None
-        for i in range(n_free, problem.n_core):
-            size = traj[i - n_free] if traj is not None else 0.0
-            scale[i] = max(abs(x[i]), size) or 1.0
-    return scale
-
-
-def _state_sizes(replay: Replay, params, x0) -> list[float]:
-    """max |x_k(t)| of each initial-state component along the start trajectory."""
-    from .solvers import rk4
-    system, grid = replay.system, replay.grid
-    p = [float(params[q]) for q in replay.model.parameters]
-    faults = [np.zeros(grid.n) for _ in system.faults]
-    with np.errstate(all="ignore"):
-        _, z0 = system.stage(list(x0), [float(s.applied[0]) for s in replay.signals], [0.0] * len(faults), p,
-                             list(replay.z_guess), init=True, log=None)
-        X, _, _ = rk4(system, list(x0), replay.signals, faults, p, z0, grid, replay.limit)
-    sizes = np.nanmax(np.abs(np.where(np.isfinite(X), X, np.nan)), axis=1)
-    return [float(s) if math.isfinite(s) else 0.0 for s in sizes]
 
 
 def cramer_rao(model, t, inputs: Mapping[str, np.ndarray], true_params: Mapping[str, float],
@@ -494,13 +332,13 @@ def cramer_rao(model, t, inputs: Mapping[str, np.ndarray], true_params: Mapping[
     outputs = tuple(y for y in model.outputs if y in sigmas)
     values = {p: float(true_params[p]) for p in model.parameters}
     labels = replay.labels if estimate_initial else ()
-    problem = _Problem(replay, {p: v for p, v in values.items() if p not in free}, free, labels, None,
+    problem = OutputErrorProblem(replay, {p: v for p, v in values.items() if p not in free}, free, labels, None,
                        {y: sigmas[y] for y in outputs}, [x0[lab] for lab in replay.labels], input_sigmas)
     x = np.array([values[p] for p in free] + [x0[lab] for lab in labels] + problem.start_levels(), dtype=float)
-    problem.scale = _scales(problem, x)
+    problem.scale = variable_scales(problem, x)
     z = x / problem.scale
     fun = lambda zz: problem.residual(zz, raw=True)  # noqa: E731
-    J = _jacobian(problem, z, fun(z), 1e-5, central=True, fun=fun)
-    cov = _covariance(J, 1.0, problem.scale)
+    J = finite_jacobian(problem, z, fun(z), 1e-5, central=True, fun=fun)
+    cov = gauss_newton_covariance(J, 1.0, problem.scale)
     return {nm: (math.sqrt(cov[i, i]) if math.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf)
             for i, nm in enumerate(problem.names[:problem.n_core])}
