@@ -1,4 +1,7 @@
-"""rpinn.elimination: model loading, structural analysis, elimination methods, ARR AST, simulation, data, FDI.
+"""rpinn.elimination: the symbolic engine (model, structure, methods, budget, bridge, canonical form), the
+contract (:mod:`.arr`), simulation and FDI.
 
-Kept free of heavy imports: import the submodule you need (e.g. rpinn.elimination.derive).
+Kept free of heavy imports: import the submodule you need (e.g. ``rpinn.elimination.derive``).
 """
+
+__all__: list[str] = []

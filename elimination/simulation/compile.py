@@ -32,7 +32,8 @@ block triangularization of a matrix. ACM TOMS 4(2), 137-147.
 
 Notes
 -----
-The matching is a small deterministic augmenting-path (Kuhn) implementation rather than
+The matching is the engine's one deterministic maximum matching
+(:func:`rpinn.elimination.structural.graph.max_matching`) rather than
 ``networkx.bipartite.hopcroft_karp_matching``, whose result depends on set iteration order
 (and so on ``PYTHONHASHSEED``): a different matching of the same model would change the
 rounding of the generated code and break byte-identical output across runs. The tests check
@@ -49,6 +50,7 @@ import sympy as sp
 
 from ..arr import SimulationError
 from ..jets import constant, jet, jets_in
+from ..structural.graph import max_matching
 from .codegen import explicit, integrate_source, linear, newton_n, newton_scalar, p as _p, stage_source
 
 
@@ -120,25 +122,16 @@ def compile_model(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
     return _CACHE[key]
 
 
-def _matching(eqs: list[str], cands: dict[str, list[str]]) -> dict[str, str]:
-    """Deterministic maximum bipartite matching (Kuhn's augmenting paths), eq -> variable.
+def equation_matching(eqs: list[str], cands: dict[str, list]) -> dict[str, object]:
+    """Deterministic maximum bipartite matching, eq -> variable.
 
-    Candidates are tried in the given order (explicitly solvable first)."""
-    owner: dict[str, str] = {}
-
-    def augment(e: str, seen: set[str]) -> bool:
-        for v in cands[e]:
-            if v in seen:
-                continue
-            seen.add(v)
-            if v not in owner or augment(owner[v], seen):
-                owner[v] = e
-                return True
-        return False
-
-    for e in eqs:
-        augment(e, set())
-    return {e: v for v, e in owner.items()}
+    The engine's one matching (:func:`rpinn.elimination.structural.graph.max_matching`);
+    candidates are tried in the given order (explicitly solvable first).
+    """
+    variables = list(dict.fromkeys(v for e in eqs for v in cands[e]))
+    vid = {v: i for i, v in enumerate(variables)}
+    m = max_matching([[vid[v] for v in cands[e]] for e in eqs])
+    return {eqs[e]: variables[v] for e, v in sorted(m.items())}
 
 
 def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
@@ -230,7 +223,7 @@ def _causal_order(eq_names, degree, index, labels, unknowns, where):
     Returns the matching (equation -> unknown) and the blocks as lists of equation names.
     """
     cands = {e: sorted(degree[e], key=lambda v: (degree[e][v] != 1, index[v])) for e in eq_names}
-    match = _matching(eq_names, cands)
+    match = equation_matching(eq_names, cands)
     if len(match) < len(eq_names):
         free_e = [e for e in eq_names if e not in match]
         free_v = [labels[v] for v in unknowns if v not in match.values()]

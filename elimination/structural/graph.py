@@ -179,30 +179,38 @@ def max_matching(adj: Sequence[Sequence[int]], equations: Iterable[int] | None =
         else:
             pending.append(e)
     for e in pending:
-        _augment_from_equation(adj, e, var_of_eq, eq_of_var)
+        augment(adj, e, var_of_eq, eq_of_var)
     return var_of_eq
 
 
-def _augment_from_equation(adj, root, var_of_eq, eq_of_var) -> bool:
-    """Find an augmenting path from the unmatched equation ``root``; flip it if found."""
-    parent_var: dict[int, int] = {}      # variable -> equation it was reached from
+def augment(adj, root, match: dict, inverse: dict) -> bool:
+    """Find an augmenting path from the unmatched vertex ``root``; flip it if found (breadth first).
+
+    The graph is bipartite between two sides A and B: ``adj[a]`` lists the
+    B-vertices of ``a`` (in search order), ``match`` maps matched A-vertices
+    to B and ``inverse`` is its inverse; both are updated in place. Used from
+    equations (A) to variables (B) by :func:`max_matching`, and from a freed
+    variable to equations by the MSO enumeration
+    (:mod:`rpinn.elimination.structural.mso`).
+    """
+    parent: dict = {}                    # B-vertex -> A-vertex it was reached from
     queue = deque([root])
     while queue:
-        e = queue.popleft()
-        for v in adj[e]:
-            if v in parent_var:
+        a = queue.popleft()
+        for b in adj[a]:
+            if b in parent:
                 continue
-            parent_var[v] = e
-            nxt = eq_of_var.get(v)
-            if nxt is None:              # free variable: flip the path back to root
+            parent[b] = a
+            nxt = inverse.get(b)
+            if nxt is None:              # free B-vertex: flip the path back to root
                 while True:
-                    pe = parent_var[v]
-                    prev = var_of_eq.get(pe)
-                    var_of_eq[pe] = v
-                    eq_of_var[v] = pe
-                    if pe == root:
+                    pa = parent[b]
+                    prev = match.get(pa)
+                    match[pa] = b
+                    inverse[b] = pa
+                    if pa == root:
                         return True
-                    v = prev
+                    b = prev
             queue.append(nxt)
     return False
 

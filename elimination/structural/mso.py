@@ -25,7 +25,7 @@ from typing import Callable, Iterable
 
 from ..arr import BudgetExceededError
 from .dm import is_pso, over_determined, redundancy
-from .graph import Structure, adjacency, max_matching
+from .graph import Structure, adjacency, augment, max_matching
 
 
 class _Lumped:
@@ -159,36 +159,15 @@ def _lump(s: _Lumped, classes: list[list[int]], var_of_eq: dict[int, int]) -> tu
 
 
 def _rematch(vars_: list[frozenset[int]], var_of_eq: dict[int, int], freed: int) -> bool:
-    """Augment the matching along an alternating path from the free variable ``freed``."""
-    eq_of_var = {v: e for e, v in var_of_eq.items()}
+    """Augment the matching along an alternating path from the free variable ``freed`` (:func:`.graph.augment`)."""
     var_eqs: dict[int, list[int]] = {}
     for e, vs in enumerate(vars_):
         for v in vs:
             var_eqs.setdefault(v, []).append(e)
     if freed not in var_eqs:
         return True                           # the variable left with the removed class
-    parent: dict[int, int] = {}               # equation -> variable it was reached from
-    queue = [freed]
-    i = 0
-    while i < len(queue):
-        v = queue[i]
-        i += 1
-        for e in var_eqs[v]:
-            if e in parent:
-                continue
-            parent[e] = v
-            nxt = var_of_eq.get(e)
-            if nxt is None:                   # unmatched equation: flip the path
-                while True:
-                    pv = parent[e]
-                    prev = eq_of_var.get(pv)
-                    var_of_eq[e] = pv
-                    eq_of_var[pv] = e
-                    if pv == freed:
-                        return True
-                    e = prev
-            queue.append(nxt)
-    return False
+    eq_of_var = {v: e for e, v in var_of_eq.items()}
+    return augment(var_eqs, freed, eq_of_var, var_of_eq)
 
 
 def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,

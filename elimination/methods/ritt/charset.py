@@ -34,6 +34,7 @@ from typing import Callable
 from .ranking import Ranking
 from .reduction import ChainElement, is_reduced, make_element, reduce
 from ...ring import JetRing
+from ..factors import signal_factors
 
 
 #: remainders larger than this (terms) are not factored (FLINT factoring cannot be interrupted);
@@ -94,7 +95,7 @@ def characteristic_set(ring: JetRing, ranking: Ranking, system: list, hooks: Hoo
     def essential(r, chain):
         if not factor or len(r) > FACTOR_LIMIT:
             return ring.primitive(r, full=True)
-        return essential_factor(ring, r, lambda: _nonzero_factors(ring, [red(h, chain) for h in nonzero]))
+        return essential_factor(ring, r, lambda: nonzero_factors(ring, [red(h, chain) for h in nonzero]))
 
     originals = [ring.primitive(p) for p in system if not p.is_zero()]
     queue = list(originals)
@@ -126,38 +127,34 @@ def characteristic_set(ring: JetRing, ranking: Ranking, system: list, hooks: Hoo
         queue.extend(pending)  # each one lowers the chain's rank again: still terminates
 
 
-def _nonzero_factors(ring: JetRing, polys) -> set[str]:
+def nonzero_factors(ring: JetRing, polys) -> set[str]:
+    """Printed irreducible factors, involving jets, of ``polys`` (reduced initials and separants)."""
+    jets = set(range(ring.n_jets))
     out: set[str] = set()
     for p in polys:
         if p.is_zero() or ring.jets_free(p):
             continue
-        _c, facs = p.factor()
-        for f, _e in facs:
-            if not ring.jets_free(f):
-                out.add(str(ring.primitive(f)))
+        out.update(str(f) for f in signal_factors(ring, p.factor()[1], jets))
     return out
 
 
-def essential_factor(ring: JetRing, r, nonzero_factors: Callable[[], set[str]]):
+def essential_factor(ring: JetRing, r, nonzero: Callable[[], set[str]]):
     """Square-free part of ``r`` without jet-free factors and without factors known to be non-zero.
 
-    ``nonzero_factors()`` (called only when ``r`` has several distinct
-    factors) returns the irreducible factors, as strings of primitive
-    polynomials, of the reduced initials and separants.
+    The factors involving jets are those of
+    :func:`rpinn.elimination.methods.factors.signal_factors` (the same
+    "essential part" rule as the other methods); ``nonzero()`` (called only
+    when ``r`` has several distinct factors) returns the irreducible factors,
+    as strings of primitive polynomials, of the reduced initials and
+    separants.
     """
-    _c, facs = r.factor()
-    distinct: dict[str, object] = {}
-    for f, _e in facs:
-        if not ring.jets_free(f):
-            f = ring.primitive(f)
-            distinct.setdefault(str(f), f)
+    distinct = signal_factors(ring, r.factor()[1], set(range(ring.n_jets)))
     if not distinct:
         return ring.primitive(r)
     if len(distinct) > 1:
-        nz = nonzero_factors()
-        kept = {k: f for k, f in distinct.items() if k not in nz}
-        distinct = kept or distinct
-    out = None
-    for k in sorted(distinct):
-        out = distinct[k] if out is None else out * distinct[k]
+        nz = nonzero()
+        distinct = [f for f in distinct if str(f) not in nz] or distinct
+    out = distinct[0]
+    for f in distinct[1:]:
+        out = out * f
     return ring.primitive(out)

@@ -162,5 +162,5 @@ def test_nonlinear_algebraic_loop_uses_multivariate_newton():
 
 def test_nonlinear_loop_needs_a_starting_point():
     m = load_model(NONLINEAR_LOOP.replace(", initial: {x: 0, z1: 1, z2: 1}", ""))
-    with pytest.raises(SimulationError, match=r"equations e2, e3 are nonlinear in z2, z1 jointly.*declare simulation.initial values for z2, z1"):
+    with pytest.raises(SimulationError, match=r"equations e2, e3 are nonlinear in z1, z2 jointly.*declare simulation.initial values for z1, z2"):
         simulate(m)
