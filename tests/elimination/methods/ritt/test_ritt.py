@@ -19,17 +19,6 @@ from rpinn.systems import load
 
 MODELS = Path(__file__).resolve().parents[4] / "bench" / "models"
 
-TWO_COMPARTMENT = """
-name: two_compartment
-states: [x1, x2]
-inputs: [u]
-outputs: {y: x1}
-parameters: [a01, a21, a12]
-equations:
-  e1: der(x1) = -(a01 + a21)*x1 + a12*x2 + u
-  e2: der(x2) = a21*x1 - a12*x2
-"""
-
 
 def whole(model):
     return EliminationProblem(model, "whole model", tuple(e.name for e in model.equations), None)
@@ -43,7 +32,7 @@ def test_registered_and_whole_model():
 def test_two_compartment_literature_io_equation():
     """Bellman & Åström, Math. Biosci. 7 (1970) 329–339; Meshkat, Sullivant & Eisenberg,
     Bull. Math. Biol. 77 (2015) 1620–1651: y'' + (a01 + a21 + a12) y' + a01 a12 y - a12 u - u' = 0."""
-    m = load_model(TWO_COMPARTMENT)
+    m = load("two_compartment")
     (rel,) = Ritt().eliminate(whole(m))
     a01, a21, a12 = (constant(n) for n in ("a01", "a21", "a12"))
     y, u = (lambda k: jet("y", k)), (lambda k: jet("u", k))
@@ -148,7 +137,7 @@ def test_size_budget():
 
 def test_order_budget():
     with pytest.raises(BudgetExceededError, match="prolongation order budget"):
-        Ritt().eliminate(whole(load_model(TWO_COMPARTMENT)), Budget(max_order=0))
+        Ritt().eliminate(whole(load("two_compartment")), Budget(max_order=0))
 
 
 def test_inconsistent_equations():
