@@ -18,12 +18,16 @@ from rpinn.elimination.arr import TrainingError
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the network and the simulation.")
 @O.output_option("Write result.json here.")
 @click.option("--plots", type=click.Path(file_okay=False), default=None, help="Write PNG figures to this folder.")
+@click.option("--refine", type=click.Choice(["output-error", "none"]), default="output-error", show_default=True,
+              help="After the R-PINN, refine by output-error least squares on the model's simulator "
+                   "(parameters and initial state; needs the model, not a bundle). result.json keeps both.")
 @O.fit_options
-def learn(system, data_path, seed, output, plots, **fit_opts):
+def learn(system, data_path, seed, output, plots, refine, **fit_opts):
     """Learn the unknown parameters of SYSTEM from measured inputs and outputs.
 
     SYSTEM is a YAML model, a bundled name, or an ARR bundle (.json, from
-    `rpinn derive --format json`; it needs --data).
+    `rpinn derive --format json`; it needs --data). Parameters that are not
+    identifiable are shown as such, with their identifiable combinations.
     """
     from rpinn.learning import fit_model
     from rpinn.learning.plots import write_plots
@@ -32,7 +36,7 @@ def learn(system, data_path, seed, output, plots, **fit_opts):
     config = O.fit_config(seed=seed, **fit_opts)
     bar = ProgressBar(config.warmup_epochs + config.epochs)
     try:
-        result = fit_model(O.load_source(system), data_path, config, seed=seed, progress=bar)
+        result = fit_model(O.load_source(system), data_path, config, seed=seed, progress=bar, refine=refine)
     except TrainingError as exc:
         if getattr(exc, "result", None) is not None and output:
             O.write_output(exc.result.to_json(), output, "the partial result")

@@ -130,8 +130,7 @@ def annotate(result: FitResult, bundle: ArrBundle) -> FitResult:
     in_combos = result.combinations
     for name, ok in result.identifiable.items():
         if ok is False:
-            mine = [f"{c['text']} = {c['estimate']:.6g}" for c in in_combos
-                    if name in c["parameters"] and c["estimate"] is not None]
+            mine = [c["text"] for c in in_combos if name in c["parameters"]]     # values: table and JSON
             why = "it is in no selected ARR" if name not in in_arrs else "the outputs do not determine it"
             result.warnings.append(f"parameter {name} is not identifiable ({why}): no estimate is reported"
                                    + (f"; identifiable: {', '.join(mine)}" if mine else ""))

@@ -1,0 +1,123 @@
+"""The stages after the R-PINN (learning/refinement.py, through learning.fit_model).
+
+Models from ``systems/`` (their sources are cited in the YAML files):
+- ``sir_scaled``: SIR observed as y = K*I; only gamma and beta/K are identifiable
+  (Eisenberg, Robertson & Tien, J. Theor. Biol. 324, 2013; Tuncer & Le, 2018);
+- ``dae_lag``: a DAE (an implicit algebraic damper law), so the refinement runs the simulator's
+  Newton block;
+- ``pk_two_step``: two-compartment PK with step doses, where cutting the record at the jumps
+  loses the u' term: the refinement sees the whole record.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from rpinn.learning import FitConfig, fit_model
+from rpinn.learning.refinement import MISMATCH_RMS, annotate, evaluate
+from rpinn.elimination import arr as A
+
+from helpers import load_system
+from learning_fixtures import lag_bundle, lag_data
+
+QUICK = dict(hidden=(16, 16), warmup_epochs=20, warmup_lbfgs=150, lbfgs_iters=300, batch_size=256)
+
+
+def rel(result, name):
+    return abs(result.estimates[name] - result.true[name]) / abs(result.true[name])
+
+
+@pytest.fixture(scope="module")
+def sir():
+    return fit_model(load_system("sir_scaled"), config=FitConfig(**QUICK), seed=0)
+
+
+def test_non_identifiable_parameters_are_never_reported(sir):
+    d = sir.to_dict()
+    assert d["parameters"]["beta"]["identifiable"] is False and d["parameters"]["beta"]["estimate"] is None
+    assert d["parameters"]["K"]["identifiable"] is False and d["parameters"]["K"]["estimate"] is None
+    assert d["parameters"]["gamma"]["identifiable"] is True and rel(sir, "gamma") < 1e-2
+    table = sir.table()
+    assert table.count("not identifiable") == 2
+    assert any("parameter K is not identifiable" in w and "beta/K" in w for w in sir.warnings)
+
+
+def test_the_identifiable_combination_is_estimated(sir):
+    combo = next(c for c in sir.combinations if c["text"] == "beta/K")
+    truth = sir.true["beta"] / sir.true["K"]
+    assert abs(combo["estimate"] - truth) / truth < 1e-2
+    assert combo["std_error"] is not None and 0 < combo["std_error"] < 0.01 * truth
+    assert "beta/K" in sir.table()
+
+
+def test_refinement_reports_which_estimates_and_why(sir):
+    d = json.loads(sir.to_json())
+    assert d["reported"] == "output-error" and "explains the data better" in d["reason"]
+    assert d["refinement"]["success"] in (True, False) and d["refinement"]["rpinn_cost"] >= d["refinement"]["cost"]
+    assert d["parameters"]["gamma"]["rpinn_estimate"] is not None
+    assert d["parameters"]["gamma"]["std_error"] > 0
+
+
+def test_refinement_on_a_dae():
+    model = load_system("dae_lag")
+    r = fit_model(model, config=FitConfig(**QUICK), seed=0)
+    assert r.reported == "output-error"
+    for name in r.estimates:
+        if r.identifiable.get(name):
+            assert rel(r, name) < 1e-2, (name, r.estimates[name], r.true[name])
+            assert r.std_errors[name] is not None and r.std_errors[name] > 0
+
+
+def test_step_inputs_get_every_parameter():
+    """Issue 11: with step doses the R-PINN alone was 39-197 % off; the whole record fixes b."""
+    r = fit_model(load_system("pk_two_step"), config=FitConfig(**QUICK), seed=0)
+    assert r.reported == "output-error"
+    assert all(rel(r, n) < 1e-2 for n in r.estimates), r.table()
+
+
+def test_refine_none_keeps_the_rpinn_estimates(bundle=None):
+    r = fit_model(lag_bundle(), lag_data(), config=FitConfig(**QUICK), refine="none")
+    assert r.reported == "rpinn" and "switched off" in r.reason
+    assert r.estimates == r.rpinn_estimates and r.refinement is None
+
+
+def test_a_bundle_alone_cannot_be_refined_and_says_so():
+    r = fit_model(lag_bundle(), lag_data(), config=FitConfig(**QUICK))
+    assert r.reported == "rpinn" and any("refinement skipped" in w for w in r.warnings)
+
+
+def test_data_the_model_cannot_explain_are_flagged():
+    """Issue 11: data that contradict the model gave a silently wrong estimate. Here the driven
+    wheel's speed carries a 3 Hz oscillation no parameter of the model can produce: the refined
+    output residual stays far above the noise level and a warning says so."""
+    model = load_system("dae_lag")
+    data = model.simulate(seed=0)
+    y = next(iter(data.outputs))
+    data.outputs[y] = data.outputs[y] + 0.05 * np.ptp(data.outputs[y]) * np.sin(2 * np.pi * 3 * data.t)
+    r = fit_model(model, data, config=FitConfig(**QUICK))
+    worst = max(v for v in r.refinement["rms"].values() if v is not None)
+    assert worst > MISMATCH_RMS
+    assert any(w.startswith("model mismatch") for w in r.warnings)
+
+
+def test_consistent_data_raise_no_mismatch_warning(sir):
+    assert not any(w.startswith("model mismatch") for w in sir.warnings)
+    assert max(v for v in sir.refinement["rms"].values() if v is not None) < 1.5
+
+
+def test_a_parameter_in_no_arr_is_not_identifiable_without_an_identifiability_section():
+    b = lag_bundle()
+    b.parameters.append({"name": "c", "guess": 1.0, "bounds": [None, None]})
+    from rpinn.learning.result import FitResult
+    r = FitResult(method="rpinn", estimates={"a": 1.0, "b": 2.0, "c": 1.0}, true={}, seconds=0, epochs=0,
+                  history={}, config={})
+    annotate(r, b)
+    assert r.identifiable == {"a": None, "b": None, "c": False}
+    assert any("parameter c is not identifiable (it is in no selected ARR)" in w for w in r.warnings)
+
+
+def test_evaluate_a_parameter_expression():
+    e = A.add(A.par("p1"), A.mul(A.num("1/2"), A.pow_(A.par("p3"), 2)))
+    assert evaluate(e, {"p1": 1.0, "p3": 4.0}) == pytest.approx(9.0)
