@@ -78,40 +78,44 @@ class OutputErrorModel:
         self.params = tuple(model.parameters)
         args = ([jet(s, 0) for s in model.states] + [jet(u, 0) for u in self.driving]
                 + [constant(p) for p in self.params])
-        self._f = [sp.lambdify(args, sol[jet(s, 1)], "numpy") for s in model.states]
+        self._f = sp.lambdify(args, [sol[jet(s, 1)] for s in model.states], "numpy")   # one call per stage
         outs = []
         for y in model.outputs:
             e = model.equation(y)
             ysol = sp.solve(e.residual.xreplace(consts), jet(y, 0))
             outs.append(ysol[0].xreplace({jet(z, 0): sol[jet(z, 0)] for z in determined}))
-        self._h = [sp.lambdify(args, o, "numpy") for o in outs]
+        self._h = sp.lambdify(args, outs, "numpy")
 
     def simulate(self, x0, p, u_a, u_m, dt, n):
-        """RK4 on the grid; ``x0``: (n_states, batch), ``p``: (n_params, batch); u_a[k], u_m[k]:
-        input values at t_k and t_k + dt/2 (lists of arrays per input). Returns outputs (n_out, batch, n)."""
+        """RK4 on the grid; ``x0``: (n_states, batch), ``p``: (n_params, batch); u_a[i], u_m[i]:
+        input i at t_k and t_k + dt/2 (arrays (n, 1)). Returns outputs (n_out, batch, n)."""
         x = [np.array(v, dtype=float) for v in x0]
         batch = x[0].shape
-        ys = np.empty((len(self._h), batch[0], n))
+        X = np.empty((len(x), batch[0], n))
+        f = self._f
 
-        def f(xs, us):
-            return [np.broadcast_to(g(*xs, *us, *p), batch) for g in self._f]
+        def F(xs, us):
+            return [np.broadcast_to(v, batch) for v in f(*xs, *us, *p)]
 
         with np.errstate(all="ignore"):
             for k in range(n):
-                ua = [u[k] for u in u_a]
-                for j, h in enumerate(self._h):
-                    ys[j, :, k] = h(*x, *ua, *p)
+                for j, v in enumerate(x):
+                    X[j, :, k] = v
                 if k == n - 1:
                     break
+                ua = [u[k] for u in u_a]
                 um = [u[k] for u in u_m]
                 # a held (piecewise-constant) input keeps its value over the whole step
                 ub = [u[k] if pc else u[k + 1] for u, pc in zip(u_a, self.piecewise)]
-                k1 = f(x, ua)
-                k2 = f([a + 0.5 * dt * b for a, b in zip(x, k1)], um)
-                k3 = f([a + 0.5 * dt * b for a, b in zip(x, k2)], um)
-                k4 = f([a + dt * b for a, b in zip(x, k3)], ub)
+                k1 = F(x, ua)
+                k2 = F([a + 0.5 * dt * b for a, b in zip(x, k1)], um)
+                k3 = F([a + 0.5 * dt * b for a, b in zip(x, k2)], um)
+                k4 = F([a + dt * b for a, b in zip(x, k3)], ub)
                 x = [a + dt / 6 * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
-        return ys
+            us = [u[:, 0][None, :] for u in u_a]
+            ps = [np.asarray(v)[:, None] if np.ndim(v) else v for v in p]
+            ys = self._h(*list(X), *us, *ps)
+        return np.array([np.broadcast_to(y, (batch[0], n)) for y in ys])
 
 
 def jets_order(expr, states):
