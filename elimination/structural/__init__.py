@@ -14,7 +14,7 @@ _LAZY = {
     "analyse": "analysis", "msos_of": "analysis", "plan_for": "analysis", "StructureReport": "analysis",
     "differential_structure": "analysis",
     "Structure": "graph", "DifferentialStructure": "graph", "maximum_matching": "graph", "is_matching": "graph",
-    "max_matching": "graph", "augment": "graph",
+    "max_matching": "graph", "augment": "graph", "alternating_reach": "graph",
     "DMDecomposition": "dm", "dulmage_mendelsohn": "dm", "redundancy": "dm", "is_so": "dm", "is_pso": "dm",
     "find_msos": "mso", "is_mso": "mso",
     "differentiation_plan": "plan", "is_plan": "plan", "prolonged_structure": "plan",

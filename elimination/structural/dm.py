@@ -24,13 +24,12 @@ References
 """
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import networkx as nx
 
-from .graph import Structure, adjacency, max_matching
+from .graph import Structure, adjacency, alternating_reach, max_matching
 
 
 @dataclass(frozen=True)
@@ -65,20 +64,7 @@ def over_determined(adj: Sequence[Sequence[int]], equations: Iterable[int],
     eqs = list(equations)
     var_of_eq = max_matching(adj, eqs) if matching is None else matching
     eq_of_var = {v: e for e, v in var_of_eq.items()}
-    reached = {e for e in eqs if e not in var_of_eq}
-    seen_vars: set[int] = set()
-    queue = deque(sorted(reached))
-    while queue:
-        e = queue.popleft()
-        for v in adj[e]:
-            if v in seen_vars:
-                continue
-            seen_vars.add(v)
-            nxt = eq_of_var[v]           # matched, or the matching would not be maximum
-            if nxt not in reached:
-                reached.add(nxt)
-                queue.append(nxt)
-    return reached, seen_vars
+    return alternating_reach(adj, [e for e in eqs if e not in var_of_eq], eq_of_var)
 
 
 def _under_determined(adj, eqs, var_of_eq) -> tuple[set[int], set[int]]:
@@ -87,19 +73,7 @@ def _under_determined(adj, eqs, var_of_eq) -> tuple[set[int], set[int]]:
     for e in eqs:
         for v in adj[e]:
             var_eqs.setdefault(v, []).append(e)
-    reached_vars = {v for v in var_eqs if v not in eq_of_var}
-    reached_eqs: set[int] = set()
-    queue = deque(sorted(reached_vars))
-    while queue:
-        v = queue.popleft()
-        for e in var_eqs[v]:
-            if e in reached_eqs:
-                continue
-            reached_eqs.add(e)
-            nxt = var_of_eq[e]           # matched, or the matching would not be maximum
-            if nxt not in reached_vars:
-                reached_vars.add(nxt)
-                queue.append(nxt)
+    reached_vars, reached_eqs = alternating_reach(var_eqs, [v for v in var_eqs if v not in eq_of_var], var_of_eq)
     return reached_eqs, reached_vars
 
 

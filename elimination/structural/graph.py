@@ -215,6 +215,32 @@ def augment(adj, root, match: dict, inverse: dict) -> bool:
     return False
 
 
+def alternating_reach(adj, starts: Iterable, inverse: dict) -> tuple[set, set]:
+    """Vertices reachable from the unmatched A-vertices ``starts`` along alternating paths.
+
+    ``adj[a]`` lists the B-vertices of ``a``; ``inverse`` maps every B-vertex
+    met to its matched A-vertex (a maximum matching leaves none unmatched
+    there). Returns ``(A-vertices reached, B-vertices reached)``: from the
+    unmatched equations the over-determined part ``(M+, X+)``, from the
+    unmatched variables the under-determined one
+    (:mod:`rpinn.elimination.structural.dm`).
+    """
+    reached = set(starts)
+    seen: set = set()
+    queue = deque(sorted(reached))
+    while queue:
+        a = queue.popleft()
+        for b in adj[a]:
+            if b in seen:
+                continue
+            seen.add(b)
+            nxt = inverse[b]
+            if nxt not in reached:
+                reached.add(nxt)
+                queue.append(nxt)
+    return reached, seen
+
+
 def maximum_matching(structure: Structure, equations: Iterable[str] | None = None) -> dict[str, str]:
     """A maximum matching ``{equation: variable}`` of ``structure`` (restricted to ``equations``)."""
     eqs = range(len(structure.equations)) if equations is None else structure.indices(equations)
