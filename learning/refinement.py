@@ -34,8 +34,11 @@ from .result import FitResult
 REFINE_MODES = ("output-error", "none")
 """``--refine`` choices: output-error least squares after the R-PINN (default), or none."""
 
-MISMATCH_RMS = 3.0
-"""Output residual RMS, in noise standard deviations, above which the model is suspected not to fit."""
+MISMATCH_RMS = 1.5
+"""Output residual RMS, in noise standard deviations, above which the model is suspected not to fit.
+
+A consistent fit gives ``1 ± 1/sqrt(2n)`` (n samples) up to the noise estimate's error (about 10 %,
+:func:`rpinn.elimination.simulation.refine.refine_output_error`); 1.5 leaves room for both."""
 
 __all__ = ["REFINE_MODES", "MISMATCH_RMS", "annotate", "combine", "refine", "evaluate"]
 
@@ -85,6 +88,7 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
         result.estimates = {k: float(ref.estimates.get(k, v)) for k, v in result.estimates.items()}
         result.std_errors = {k: ref.std_errors.get(k) for k in result.estimates}
         result.covariance = {k: dict(row) for k, row in ref.covariance.items()}
+        result.covariance_pseudo = {k: dict(row) for k, row in getattr(ref, "covariance_pseudo", {}).items()}
         result.reported = "output-error"
         result.reason = (f"the refined fit explains the data better: output RMS {_fmt_rms(base.rms)} -> "
                          f"{_fmt_rms(ref.rms)} noise levels" + ("" if ref.success else f" ({ref.message})"))
@@ -154,7 +158,7 @@ def combine(result: FitResult) -> FitResult:
 
 def _delta_std(combo: dict, result: FitResult) -> float | None:
     """Standard error of a combination by the delta method (central differences), or None."""
-    cov = result.covariance
+    cov = result.covariance_pseudo or result.covariance     # the pseudo-inverse is right for estimable functions
     if not cov:
         return None
     names = [n for n in combo.get("parameters", []) if n in cov]

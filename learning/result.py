@@ -43,6 +43,7 @@ class FitResult:
     refinement: dict[str, Any] | None = None
     std_errors: dict[str, float | None] = field(default_factory=dict)
     covariance: dict[str, dict[str, float]] = field(default_factory=dict)
+    covariance_pseudo: dict[str, dict[str, float]] = field(default_factory=dict)
     #: per parameter: True/False/None (unknown), and the status "globally"|"locally"|"non"|"unknown"
     identifiable: dict[str, bool | None] = field(default_factory=dict)
     status: dict[str, str] = field(default_factory=dict)

@@ -134,8 +134,10 @@ def finite_jacobian(problem: OutputErrorProblem, z: np.ndarray, r0: np.ndarray, 
     return J
 
 
-def gauss_newton_covariance(J: np.ndarray, s2: float, scale: np.ndarray) -> np.ndarray:
-    """``s² (JᵀJ)⁺`` in the original variables, with ``inf`` where a direction is undetermined."""
+def gauss_newton_covariance(J: np.ndarray, s2: float, scale: np.ndarray, *, mask: bool = True) -> np.ndarray:
+    """``s² (JᵀJ)⁺`` in the original variables, with ``inf`` where a direction is undetermined
+    (``mask=False``: the pseudo-inverse as it is, right for the variance of an estimable function
+    ``g`` whose gradient lies in the row space of ``J``, e.g. an identifiable combination)."""
     norms = np.linalg.norm(J, axis=0)
     norms[norms == 0] = 1.0
     U, sv, Vt = np.linalg.svd(J / norms, full_matrices=False)
@@ -144,7 +146,7 @@ def gauss_newton_covariance(J: np.ndarray, s2: float, scale: np.ndarray) -> np.n
     cov = s2 * (Vk @ Vk.T) / np.outer(norms, norms)
     cov = cov * np.outer(scale, scale)
     null = Vt[~keep]
-    if null.size:
+    if mask and null.size:
         bad = np.any(np.abs(null) > 1e-6, axis=0)
         cov[bad, :] = np.inf
         cov[:, bad] = np.inf

@@ -73,6 +73,8 @@ class Refinement:
     at_bounds: tuple[str, ...] = ()
     n_samples: int = 0
     input_levels: dict[str, list[float]] = field(default_factory=dict)
+    #: the pseudo-inverse covariance without the ``inf`` mask: right for identifiable combinations
+    covariance_pseudo: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-safe dictionary (non-finite numbers become ``None``)."""
@@ -89,6 +91,7 @@ class Refinement:
             "start": {k: f(v) for k, v in self.start.items()}, "at_bounds": list(self.at_bounds),
             "n_samples": int(self.n_samples),
             "input_levels": {k: [f(v) for v in vs] for k, vs in self.input_levels.items()},
+            "covariance_pseudo": {k: {j: f(v) for j, v in row.items()} for k, row in self.covariance_pseudo.items()},
         }
 
 
@@ -239,6 +242,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     n_res, n_var = r.size, z.size
     s2 = float(r @ r) / max(n_res - n_var, 1)
     cov = gauss_newton_covariance(J, s2, problem.scale) if n_var else np.zeros((0, 0))
+    pseudo = gauss_newton_covariance(J, s2, problem.scale, mask=False) if n_var else np.zeros((0, 0))
     x = z * problem.scale
     params, x0_est = problem.unpack(x)
     if problem.simulate(x)[0] is None:
@@ -261,6 +265,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     return Refinement(
         estimates=params, initial_states=dict(zip(replay.labels, x0_est)), std_errors=std,
         covariance={a: {b: float(cov[i, j]) for j, b in enumerate(names)} for i, a in enumerate(names)},
+        covariance_pseudo={a: {b: float(pseudo[i, j]) for j, b in enumerate(names)} for i, a in enumerate(names)},
         rms=rms, cost=float(best["cost"] if math.isfinite(best["cost"]) else 0.5 * float(r @ r)),
         success=success, message=message, nfev=problem.nfev, seconds=time.perf_counter() - t_begin,
         free=free, noise=dict(problem.sigmas), inputs=dict(replay.reconstruction), start=dict(values),

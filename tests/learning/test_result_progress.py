@@ -22,9 +22,11 @@ def result():
 
 def test_json_exact_keys_and_rel_error():
     d = json.loads(result().to_json())
-    assert list(d) == ["parameters", "seconds", "epochs", "history", "config"]
+    assert list(d) == ["parameters", "reported", "reason", "identifiable_combinations", "warnings", "refinement",
+                       "identifiability", "seconds", "epochs", "history", "config"]
     assert math.isclose(d["parameters"]["a"]["rel_error"], 0.01)
-    assert d["parameters"]["b"] == {"estimate": 5.0, "true": None, "rel_error": None}
+    assert d["parameters"]["b"] == {"estimate": 5.0, "true": None, "rel_error": None, "identifiable": None,
+                                    "status": "unknown", "std_error": None, "rpinn_estimate": 5.0}
     assert d["history"]["loss"][2] is None                       # NaN is not valid JSON
     assert rel_error(1.0, None) is None and rel_error(0.5, 0.0) == 0.5
 
@@ -32,7 +34,18 @@ def test_json_exact_keys_and_rel_error():
 def test_table():
     t = result().table()
     assert "1.000 %" in t and "rpinn: 3 epochs in 1.5 s" in t
-    assert t.splitlines()[0].split() == ["parameter", "estimate", "true", "rel.", "error"]
+    assert t.splitlines()[0].split() == ["parameter", "estimate", "std.", "error", "true", "rel.", "error"]
+
+
+def test_a_non_identifiable_parameter_is_never_shown_as_an_estimate():
+    r = result()
+    r.identifiable = {"a": True, "b": False}
+    r.combinations = [{"text": "a*b", "parameters": ["a", "b"], "estimate": 2.5, "std_error": 0.1}]
+    t = r.table()
+    assert "not identifiable" in t and "5" not in t.splitlines()[3].split()[1:2]
+    assert "identifiable: a*b = 2.5 (std. error 0.1)" in t
+    d = r.to_dict()
+    assert d["parameters"]["b"]["estimate"] is None and d["parameters"]["b"]["identifiable"] is False
 
 
 def test_progress_only_when_enabled():
