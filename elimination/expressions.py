@@ -43,6 +43,12 @@ _FUNCTION_HINTS = {
     "abs": "split the model into regions where the sign is known",
 }
 
+# the functions a model equation may use (rpinn.elimination.polynomial_twin makes them polynomial)
+FUNCTIONS: dict[str, Callable[[sp.Expr], sp.Expr]] = {
+    "sqrt": sp.sqrt, "exp": sp.exp, "log": sp.log, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan,
+    "tanh": sp.tanh, "abs": sp.Abs, "sign": sp.sign,
+}
+
 
 @dataclass(frozen=True)
 class Scope:
@@ -57,6 +63,7 @@ class Scope:
     der_allowed: frozenset[str]
     constants: frozenset[str]
     der_role: str = "a state"
+    functions: bool = False  # sqrt, exp, ... and rational exponents (model equations: polynomialised)
 
 
 class _Parser:
@@ -155,6 +162,13 @@ class _Parser:
         if tok is not None and tok[1] in ("^", "**"):
             self.take()
             exponent = self.unary()
+            if self.scope.functions and not exponent.is_Integer:
+                if exponent.is_Rational:
+                    return base ** exponent
+                self.fail(f"exponent {exponent} in {self.text!r} is not an integer or a rational number",
+                          "write a number such as 2, -1, 1/2 or 1.5 as the exponent; an irrational or symbolic "
+                          "exponent (x^a, x^sqrt(2)) cannot be made polynomial: introduce the power as a new "
+                          "variable with its own equation")
             if not exponent.is_Integer:
                 self.fail(f"exponent {exponent} in {self.text!r} is not an integer: the equation is not polynomial",
                           "use integer powers only; for a root introduce an auxiliary algebraic variable "
@@ -178,6 +192,15 @@ class _Parser:
         self.fail(f"unexpected {value!r} at column {col + 1} of {self.text!r}", "check the expression syntax")
 
     def call(self, fname: str, col: int) -> sp.Expr:
+        if fname != "der" and self.scope.functions:
+            if fname not in FUNCTIONS:
+                self.fail(f"unknown function {fname}() in {self.text!r}",
+                          f"the functions rpinn can make polynomial are {', '.join(sorted(FUNCTIONS))}; rewrite "
+                          f"{fname}() with them or with auxiliary variables")
+            self.take("(")
+            arg = self.expr()
+            self.take(")")
+            return FUNCTIONS[fname](arg)
         if fname != "der":
             hint = _FUNCTION_HINTS.get(fname, "rewrite it with auxiliary algebraic variables so that every "
                                               "equation is polynomial")

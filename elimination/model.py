@@ -88,6 +88,14 @@ class Model:
     source: str = ""
     simulation: dict[str, Any] = field(default_factory=dict)
     path: str | None = None
+    # a polynomial twin (docs/polynomialisation.md): the non-polynomial model it comes from (which
+    # the simulator integrates), derived inputs (name -> expression of the original inputs), the
+    # branch and non-zero conditions, and what each new name stands for
+    original: "Model | None" = None
+    derived: dict[str, str] = field(default_factory=dict)
+    branches: tuple[str, ...] = ()
+    nonzero: tuple[str, ...] = ()
+    definitions: dict[str, str] = field(default_factory=dict)
 
     # -- roles -----------------------------------------------------------
     @property
@@ -168,7 +176,12 @@ class Model:
     def simulate(self, *, seed: int | None = None, **options):
         """A simulated data set: :func:`rpinn.elimination.simulation.simulate` (same arguments)."""
         from .simulation import simulate
-        return simulate(self, seed=seed, **options)
+        result = simulate(self, seed=seed, **options)
+        if self.derived:  # a twin: its derived inputs from the measured and the clean inputs
+            from .polynomial_twin import derived_signals
+            result.inputs.update(derived_signals(self, result.inputs))
+            result.clean.update(derived_signals(self, {u: result.clean[u] for u in self.original.inputs}))
+        return result
 
     def refine(self, data, start, **kw):
         """Output-error refinement of ``start`` on ``data``:
@@ -178,8 +191,15 @@ class Model:
 
     def load_data(self, path: str | Path):
         """A measured record of this model's inputs and outputs (:func:`rpinn.elimination.arr.load_data`)."""
-        from .arr import load_data
-        return load_data(path, inputs=list(self.inputs), outputs=list(self.outputs), system=self.name)
+        from .arr import load_data, read_table
+        if not self.derived:
+            return load_data(path, inputs=list(self.inputs), outputs=list(self.outputs), system=self.name)
+        from .polynomial_twin import derived_signals
+        present = [] if str(path).endswith(".npz") else [d for d in self.derived if d in read_table(str(path))[0]]
+        data = load_data(path, inputs=list(self.original.inputs) + present, outputs=list(self.outputs),
+                         system=self.name)
+        data.inputs.update(derived_signals(self, data.inputs))  # derived inputs recomputed from the originals
+        return data
 
 
 def _suggester(names: list[str], unknowns: set[str] | None = None):
@@ -357,7 +377,7 @@ def _build(raw: Any, path: str | None) -> Model:
     suggest = _suggester(all_names)
     signals = frozenset(states + algebraic + inputs + tuple(outputs))
     consts = frozenset(constants) | frozenset(parameters)
-    scope = Scope(signals=signals, der_allowed=frozenset(states), constants=consts)
+    scope = Scope(signals=signals, der_allowed=frozenset(states), constants=consts, functions=True)
 
     equations: list[Equation] = []
     state_set = frozenset(states)
@@ -375,7 +395,7 @@ def _build(raw: Any, path: str | None) -> Model:
         equations.append(Equation(ename, str(text), kind, lhs, rhs, num, den))
 
     out_scope = Scope(signals=frozenset(states + algebraic + inputs), der_allowed=frozenset(),
-                      constants=consts, der_role="allowed in an output (outputs are algebraic)")
+                      constants=consts, der_role="allowed in an output (outputs are algebraic)", functions=True)
     for yname, text in outputs.items():
         where = f"output {yname}"
         if yname in {e.name for e in equations}:
@@ -417,10 +437,12 @@ def _build(raw: Any, path: str | None) -> Model:
     sim = raw.get("simulation") or {}
     if not isinstance(sim, dict):
         _fail(path, "simulation", "expected a mapping", "see docs/model-format.md")
-    return Model(name=name.strip(), states=states, algebraic=algebraic, inputs=inputs, outputs=outputs,
-                 constants=constants, parameters=parameters, equations=tuple(equations), faults=faults,
-                 description=str(raw.get("description") or ""), source=str(raw.get("source") or ""),
-                 simulation=sim, path=path)
+    model = Model(name=name.strip(), states=states, algebraic=algebraic, inputs=inputs, outputs=outputs,
+                  constants=constants, parameters=parameters, equations=tuple(equations), faults=faults,
+                  description=str(raw.get("description") or ""), source=str(raw.get("source") or ""),
+                  simulation=sim, path=path)
+    from .polynomial_twin import needs_twin, polynomialize  # sqrt, exp, sin, ...: the polynomial twin
+    return polynomialize(model) if needs_twin(model) else model
 
 
 def jets_split_name(symbol: sp.Symbol) -> str:

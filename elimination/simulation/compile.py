@@ -41,6 +41,7 @@ the result with ``networkx.is_perfect_matching``.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -182,9 +183,9 @@ def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
         r = sp.expand(r.xreplace(exact).xreplace(sub))  # known constants folded in exactly
         residual[e.name] = r
         present = sorted((v for v in r.free_symbols if v in index), key=index.get)
-        degree[e.name] = {v: sp.degree(r, v) for v in present}
+        degree[e.name] = {v: _degree(r, v) for v in present}
         for v, k in degree[e.name].items():
-            if v.name.startswith("d_") and k > 1:
+            if v.name.startswith("d_") and (k > 1 or k == NONPOLY):
                 raise SimulationError(f"equation {e.name} is not linear in {labels[v]} (degree {k})",
                                       file=where, where=f"equation {e.name}",
                                       fix="the simulator needs every dynamic equation linear in the highest "
@@ -215,6 +216,17 @@ def _compile(model, driven: tuple[str, ...] = ()) -> CompiledSystem:
     return CompiledSystem(model.name, states, orders, tuple(ode), alg, signal_names, eq_faults, sensor,
                           tuple(model.parameters), tuple(blocks), src, namespace["stage"], namespace["integrate"],
                           outputs, newton_blocks)
+
+
+NONPOLY = -1  # the degree of a variable inside a function or a fractional power (a non-polynomial model)
+
+
+def _degree(r: sp.Expr, v: sp.Symbol) -> int:
+    """Degree of ``r`` in ``v``, or :data:`NONPOLY` where ``v`` is inside sqrt, exp, ... (Newton)."""
+    try:
+        return sp.degree(r, v)
+    except sp.PolynomialError:
+        return NONPOLY
 
 
 def _causal_order(eq_names, degree, index, labels, unknowns, where):
@@ -273,13 +285,18 @@ def _solve_blocks(members_in_order, match, residual, degree, labels, where):
             blk = Block(tuple(members), label_vars, "newton")
             blocks.append(blk)
             newton_blocks[bi] = blk
-            coeffs = sp.Poly(r, v).all_coeffs()
             newton = newton_scalar(bi, v, r)
             body_loop.extend(newton)
+            if degree[members[0]][v] == NONPOLY:  # Newton from the declared initial value
+                body_init.append(f"_require({bi}, ({v},))")
+                body_init.extend(newton)
+                continue
+            coeffs = sp.Poly(r, v).all_coeffs()
             body_init.append(f"{v} = _pick({bi}, ({', '.join(_p(k) for k in coeffs)},), {v}, log)")
             body_init.extend(newton)
             continue
-        poly_deg = max(sp.Poly(r, *vars_).total_degree() for r in rs)
+        nonpoly = any(degree[e].get(v) == NONPOLY for e in members for v in vars_)
+        poly_deg = 2 if nonpoly else max(sp.Poly(r, *vars_).total_degree() for r in rs)
         if poly_deg <= 1:
             blocks.append(Block(tuple(members), label_vars, "linear"))
             lines = linear(bi, vars_, rs)
@@ -354,7 +371,8 @@ def _namespace(model, newton_blocks: dict[int, Block]) -> dict[str, Any]:
                                   where=f"equation {blk.equations[0]}",
                                   fix=f"declare simulation.initial values for {', '.join(missing)}")
 
-    return {"_NF": nf, "_NumericFailure": NumericFailure, "_solve": solve, "_pick": pick, "_require": require, "__builtins__": __builtins__}
+    return {"_NF": nf, "_NumericFailure": NumericFailure, "_solve": solve, "_pick": pick, "_require": require,
+            "math": math, "__builtins__": __builtins__}  # math: sqrt, exp, ... of a non-polynomial model
 
 
 def _outputs(model, sensor):

@@ -148,6 +148,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         measurements (noise level estimated from them): the errors-in-variables estimate, which
         keeps the input's measurement noise out of the parameters.
     """
+    model = getattr(model, "original", None) or model  # a polynomial twin: the original model
     t_begin = time.perf_counter()
     outputs = tuple(y for y in model.outputs if y in data.outputs)
     if not outputs:
@@ -325,6 +326,7 @@ def cramer_rao(model, t, inputs: Mapping[str, np.ndarray], true_params: Mapping[
     noise (errors in variables); without it the input is known exactly. ``inf`` marks a
     variable the outputs do not determine.
     """
+    model = getattr(model, "original", None) or model  # a polynomial twin: the original model
     replay = Replay.build(model, t, inputs, jump_times)
     free = tuple(model.parameters) if free is None else tuple(free)
     x0 = replay.initial_guess(None)

@@ -132,6 +132,7 @@ class Replay:
     def build(cls, model, t, inputs: Mapping[str, np.ndarray], jump_times: Mapping[str, Any] | None = None,
               outputs: Mapping[str, np.ndarray] | None = None, solver: str | None = None,
               levels: bool = True) -> "Replay":
+        model = getattr(model, "original", None) or model  # a polynomial twin: the original model
         t = np.asarray(t, dtype=float)
         if t.ndim != 1 or t.size < 3:
             raise DataError("the record needs at least 3 samples", where="column t", fix="give a longer record")

@@ -67,6 +67,7 @@ def simulate(model, *, seed: int | None = None, t_end: float | None = None, dt: 
     if not hasattr(model, "equations"):
         from rpinn.systems import load
         model = load(model)
+    model = getattr(model, "original", None) or model  # a polynomial twin: integrate the original model
     spec = resolve_spec(model, seed=seed, t_end=t_end, dt=dt, solver=solver, snr_db=snr_db, faults=faults,
                         inputs=inputs, n_points=n_points, parameters=parameters, initial=initial)
     grid = Grid(spec.dt, spec.n_points)

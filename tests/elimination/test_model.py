@@ -200,18 +200,16 @@ def test_true_outside_bounds(tmp_path):
     assert err.where == "parameters.a.true"
 
 
-@pytest.mark.parametrize("func", ["sqrt", "exp", "sin", "log", "foo"])
-def test_non_polynomial_function_named_with_remark_1(tmp_path, func):
-    err = error_of(tmp_path, BASE.replace("-a*x + u", f"-a*{func}(x) + u"))
+def test_unknown_function_named(tmp_path):
+    # sqrt, exp, sin, log, ... are polynomialised (tests/elimination/test_polynomialize.py)
+    err = error_of(tmp_path, BASE.replace("-a*x + u", "-a*foo(x) + u"))
     assert err.where == "equation e1"
-    assert f"function {func}() is not polynomial" in err.what
-    assert "auxiliary" in err.fix or "introduce" in err.fix
-    assert "Remark 1" in err.fix
+    assert "unknown function foo()" in err.what and "sqrt" in err.fix
 
 
-def test_fractional_power_rejected(tmp_path):
-    err = error_of(tmp_path, BASE.replace("-a*x + u", "-a*x^0.5 + u"))
-    assert "not an integer" in err.what and "auxiliary algebraic variable" in err.fix
+def test_fractional_power_accepted(tmp_path):
+    model = load_model(write(tmp_path, BASE.replace("-a*x + u", "-a*x^0.5 + u")))
+    assert model.original is not None and "sqrt1" in model.algebraic
 
 
 def test_symbolic_power_rejected(tmp_path):
