@@ -25,6 +25,8 @@ COMMANDS = {
     "learn": ("rpinn.cli.learn_cmd", "learn", "Fit the unknown parameters with R-PINNs (or a state PINN)."),
     "residuals": ("rpinn.cli.residuals_cmd", "residuals", "Evaluate ARR residuals on data: alarms and diagnosis."),
     "export": ("rpinn.cli.export_cmd", "export", "Export a standalone numpy residual generator."),
+    "polynomialize": ("rpinn.cli.polynomialize_cmd", "polynomialize",
+                      "The polynomial twin of a model with sqrt, exp, sin, ... (YAML)."),
     "identifiability": ("rpinn.cli.identifiability_cmd", "identifiability",
                         "Structural identifiability of the parameters and identifiable combinations."),
 }
