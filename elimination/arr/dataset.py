@@ -165,6 +165,36 @@ def _read_npz(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
     return header, cols
 
 
+def _read_parquet(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
+    """A Parquet table (the large-data format; pyarrow imported here only) -> header, float columns."""
+    try:
+        import pyarrow.parquet as pq
+    except ImportError:
+        raise DataError("reading Parquet needs pyarrow", file=path, fix="pip install pyarrow, or give CSV/.npz") from None
+    try:
+        table = pq.read_table(path)
+    except FileNotFoundError:
+        raise DataError("file not found", file=path, fix="check the path") from None
+    except Exception as exc:  # pyarrow's ArrowInvalid, OSError, ...
+        raise DataError(f"cannot read the Parquet file ({exc})", file=path, fix="write it with pyarrow") from None
+    header = list(table.column_names)
+    cols: dict[str, np.ndarray] = {}
+    for name in header:
+        column = table.column(name)
+        try:
+            a = column.to_numpy().astype(np.float64)
+        except (TypeError, ValueError):
+            raise DataError(f"column has non-numeric type {column.type}", file=path, where=f"column {name}",
+                            fix="store real floating-point numbers") from None
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise DataError(f"{a[bad[0]]} is not a finite value", file=path, where=f"row {bad[0] + 1}, column {name}",
+                            fix="remove or repair the sample (NaN and inf cannot be fitted)")
+        cols[name] = a
+    cols["__lines__"] = np.arange(1, table.num_rows + 1)
+    return header, cols
+
+
 def _sidecar(path: str) -> dict[str, Any]:
     side = Path(path + ".json")
     if not side.exists():
@@ -185,7 +215,7 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
 
     Parameters
     ----------
-    path : CSV file, or ``.npz``; a sidecar ``<path>.json`` is read when present.
+    path : CSV file, ``.npz`` or ``.parquet`` (pyarrow); a sidecar ``<path>.json`` is read when present.
     inputs, outputs : the model's input and output names; one column each is required.
     min_rows : fewest samples a fit can use.
     system : the model's name, for messages.
@@ -197,7 +227,8 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
         inf, time not strictly increasing or duplicated, or fewer than ``min_rows`` rows.
     """
     path = str(path)
-    header, cols = _read_npz(path) if path.endswith(".npz") else read_table(path)
+    header, cols = (_read_npz(path) if path.endswith(".npz") else _read_parquet(path) if path.endswith(".parquet")
+                    else read_table(path))
     lines = cols.pop("__lines__")
     meta = _sidecar(path)
     who = f"the model {system}" if system else "the model"
@@ -232,7 +263,7 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
     bad = np.flatnonzero(d <= 0)
     if bad.size:
         k = int(bad[0])
-        unit = "lines" if not path.endswith(".npz") else "rows"
+        unit = "lines" if not path.endswith((".npz", ".parquet")) else "rows"
         if d[k] == 0:
             raise DataError(f"duplicate time stamp t = {float(t[k])!r} at {unit} {lines[k]} and {lines[k + 1]}",
                             file=path, where=f"column {tname}",

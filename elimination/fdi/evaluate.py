@@ -368,6 +368,18 @@ class CompiledArr:
         exec(compile(self.source, f"<rpinn ARR {name}>", "exec"), namespace)  # noqa: S102 (generated from a validated AST)
         self._fn = namespace["_arr"]
 
+    def __getstate__(self):
+        """Picklable (e.g. shipped to Dask workers): the emitted source travels, the function is rebuilt."""
+        state = dict(self.__dict__)
+        state.pop("_fn", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        namespace: dict = {"_np": np}
+        exec(compile(self.source, f"<rpinn ARR {self.name}>", "exec"), namespace)  # noqa: S102 (our own emitted code)
+        self._fn = namespace["_arr"]
+
     def __call__(self, jets: Mapping[Jet, np.ndarray] | Sequence[np.ndarray], n: int | None = None) -> np.ndarray:
         """Evaluate on jet arrays: a mapping ``(name, order) -> array`` or a sequence in ``self.jets`` order.
 
