@@ -141,7 +141,8 @@ def fdi_options(fn):
         click.option("--differentiator", type=click.Choice(sorted(n for n in REGISTRY if n != "given")),
                      default="savgol", show_default=True, help="How signal derivatives are estimated."),
         click.option("--window", type=int, default=None,
-                     help="Savitzky-Golay window in samples (odd; default 4 % of the record)."),
+                     help="Savitzky-Golay window in samples (odd; default from the data: at most 401, a third of the "
+                          "shortest hold between input jumps)."),
         click.option("--degree", type=int, default=None,
                      help="Savitzky-Golay polynomial degree (default: highest order needed, at least 2)."),
         click.option("--quantile", type=float, default=None, help="Threshold quantile of |residual statistic| on fault-free data (0.999)."),
@@ -151,8 +152,8 @@ def fdi_options(fn):
 
 
 calibrate_option = click.option("--calibrate", "nominal_path", type=click.Path(dir_okay=False), default=None,
-                                help="Fault-free record for the thresholds (default: the first 25 % of --data, "
-                                     "declared fault-free).")
+                                help="Fault-free record for the thresholds (default: nominal records simulated by "
+                                     "the model at the sampling and noise level of --data).")
 
 
 # -- learn -------------------------------------------------------------------------------------
@@ -192,3 +193,23 @@ def fit_config(*, config_path, paper, seed, **options):
     options["arrs"] = [a.strip() for a in arrs.split(",") if a.strip()] if arrs else None
     given = {k: options[k] for k in FIT_FIELDS if options.get(k) is not None}
     return replace(config, seed=seed, **given).validate()
+
+
+# -- fleets (several records: a glob or a folder as --data) ----------------------------------------
+
+fleet_options = apply([
+    click.option("--scheduler", default=None, metavar="ADDRESS",
+                 help="Dask scheduler to run a fleet on (default: a local cluster sized to the cores)."),
+    click.option("--workers", type=int, default=None, help="Workers of the local cluster (default: the cores)."),
+])
+
+
+def write_rows(rows, output: str | None) -> None:
+    """A fleet's table: Parquet or CSV by the suffix of ``output`` (CSV on stdout when none)."""
+    from rpinn.elimination.arr import fleet
+    if output:
+        fleet.write_table(rows, output)
+        failed = sum(r.get("status") == "error" for r in rows)
+        click.echo(f"wrote {output}: {len(rows)} records" + (f", {failed} failed" if failed else ""), err=True)
+    else:
+        click.echo(fleet.table_csv(rows), nl=False)

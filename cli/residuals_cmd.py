@@ -7,11 +7,13 @@ import click
 
 from rpinn.cli import options as O
 from rpinn.elimination.arr import DataError
+from rpinn.elimination.arr.fleet import is_many
 
 
 @click.command()
 @O.system_argument
-@click.option("--data", "data_path", required=True, type=click.Path(dir_okay=False), help="Record to diagnose (CSV/.npz).")
+@click.option("--data", "data_path", required=True,
+              help="Record to diagnose (CSV/.npz/.parquet); a glob or a folder: a fleet, one row per record.")
 @O.calibrate_option
 @click.option("--fault-free-until", type=float, default=None,
               help="Calibrate on the data up to this time instead (declared fault-free).")
@@ -20,13 +22,15 @@ from rpinn.elimination.arr import DataError
               help="Report as a text table or as JSON.")
 @click.option("--plots", "plots_dir", type=click.Path(file_okay=False), default=None,
               help="Write one PNG per ARR (normalised residual, threshold, masked zones, fault time).")
-@O.output_option("Write the report here.")
-def residuals(system, data_path, nominal_path, fault_free_until, fmt, plots_dir, output, **fdi):
+@O.output_option("Write the report here (a fleet's table: .parquet or .csv).")
+@O.fleet_options
+def residuals(system, data_path, nominal_path, fault_free_until, fmt, plots_dir, output, scheduler, workers, **fdi):
     """Evaluate the ARRs of SYSTEM on --data: alarms (and when), and the single-fault diagnosis.
 
-    Thresholds are calibrated on fault-free data: --calibrate NOMINAL.csv, or an
-    initial window of --data declared fault-free (--fault-free-until T; default
-    the first 25 % of the record). The report says which was used.
+    Thresholds are calibrated on fault-free data: --calibrate NOMINAL.csv, an
+    initial window of --data declared fault-free (--fault-free-until T), or by
+    default nominal records simulated by the model at the sampling and noise
+    level of --data (no sample of --data is used). The report says which.
     """
     from rpinn.elimination.fdi import diagnose, plots
     if nominal_path and fault_free_until is not None:
@@ -34,8 +38,14 @@ def residuals(system, data_path, nominal_path, fault_free_until, fmt, plots_dir,
                         fix="drop one of them")
     model = O.load_system(system)
     gen = O.generator(model, **fdi)
+    if is_many(data_path) or (nominal_path and is_many(nominal_path)):
+        from rpinn.elimination.fdi.fleet import diagnose_fleet
+        calibration = nominal_path if fault_free_until is None else None
+        return O.write_rows(diagnose_fleet(gen, data_path, calibration, scheduler=scheduler, workers=workers,
+                                           **O.rule(fdi)), output)
     data = model.load_data(data_path)
-    report = diagnose(gen, data, model.load_data(nominal_path) if nominal_path else fault_free_until, **O.rule(fdi))
+    report = diagnose(gen, data, model.load_data(nominal_path) if nominal_path else fault_free_until,
+                      model=model if fault_free_until is None else None, **O.rule(fdi))
     if plots_dir:
         plots.write_plots(report, plots_dir, plots.fault_times(data.meta))
     O.write_output(json.dumps(report.to_dict(), indent=2) + "\n" if fmt == "json" else report.to_text(), output,

@@ -101,6 +101,10 @@ class Differentiator(ABC):
         """The estimator to use for an ARR needing these orders (default: this one)."""
         return self
 
+    def for_record(self, t: np.ndarray, jump_times: Sequence[float]) -> "Differentiator":
+        """The estimator with its record-dependent defaults fixed for this record (default: this one)."""
+        return self
+
     def resolved(self, n: int, orders: Mapping[str, int]) -> dict[str, Any]:
         """Description with defaults resolved for a record of ``n`` samples."""
         return self.describe()
@@ -133,10 +137,11 @@ class SavitzkyGolay(Differentiator):
         Odd number of samples in each local fit. Larger windows average more
         noise away but smooth the signal more (the bias grows like the window
         to the power ``degree + 1 - order``); the masked zone around each input
-        jump is half a window on each side. None: ``2 * (n // 50) + 1`` samples
-        for a record of ``n`` samples (a window of 4 % of the record, at least
-        ``degree + 3`` samples) -- a starting point; set it from the signals'
-        bandwidth when you know it.
+        jump is half a window on each side. None: from the data
+        (:func:`kernels.default_window`): at most ``kernels.MAX_WINDOW`` (401)
+        samples, a third of the shortest hold between input jumps and a fifth
+        of the record, at least ``degree + 3`` -- a starting point; set it from
+        the signals' bandwidth when you know it.
     degree : int or None
         Degree of the local polynomials; at least the highest derivative order
         an ARR needs. None: that order, but at least 2 (lowest noise; for the
@@ -169,11 +174,19 @@ class SavitzkyGolay(Differentiator):
     def effective_degree(self, orders: Mapping[str, int]) -> int:
         return self.degree if self.degree is not None else max(2, max(orders.values(), default=0))
 
-    def effective_window(self, n: int, orders: Mapping[str, int] | None = None) -> int:
+    def effective_window(self, n: int, orders: Mapping[str, int] | None = None,
+                         t: np.ndarray | None = None, jump_times: Sequence[float] = ()) -> int:
         if self.window is not None:
             return self.window
         deg = self.effective_degree(orders or {})
-        return max(2 * (n // 50) + 1, deg + 3 + (deg % 2))
+        return K.default_window(np.arange(n, dtype=float) if t is None else t, jump_times, deg)
+
+    def for_record(self, t, jump_times):
+        """This estimator with the window chosen for this record (:func:`kernels.default_window`)."""
+        if self.window is not None or self.degree is None:
+            return self
+        return SavitzkyGolay(self.effective_window(len(t), None, np.asarray(t, dtype=float), jump_times),
+                             self.degree)
 
     def check_orders(self, orders: Mapping[str, int]) -> None:
         worst = max(orders.values(), default=0)
@@ -193,7 +206,7 @@ class SavitzkyGolay(Differentiator):
         t = np.asarray(t, dtype=float)
         _check_grid(t)
         self.check_orders(orders)
-        window = self.effective_window(len(t), orders)
+        window = self.effective_window(len(t), orders, t, jump_times)
         if len(t) < window:
             raise DataError(f"record has {len(t)} samples, fewer than the window of {window}",
                             fix="use a smaller window or a longer record")
@@ -209,7 +222,7 @@ class SavitzkyGolay(Differentiator):
 
     def valid(self, t, jump_times, orders):
         t = np.asarray(t, dtype=float)
-        return K.savgol_valid(t, jump_times, self.effective_window(len(t), orders))
+        return K.savgol_valid(t, jump_times, self.effective_window(len(t), orders, t, jump_times))
 
     def describe(self):
         return {"name": self.name, "window": self.window, "degree": self.degree}

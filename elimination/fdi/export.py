@@ -79,8 +79,8 @@ def _check(t, signals):
     return t, cols
 
 
-def _window(n, degree):
-    return DIFFERENTIATOR["window"] or max(2 * (n // 50) + 1, degree + 3 + degree % 2)
+def _window(t, jump_times, degree):
+    return DIFFERENTIATOR["window"] or default_window(t, jump_times, degree)
 
 
 def estimate_jets(t, signals, arr):
@@ -89,7 +89,8 @@ def estimate_jets(t, signals, arr):
         raise ValueError("exported without a differentiator: estimate the jets yourself and call evaluate()")
     t, cols = _check(t, signals)
     group = next(g for g in GROUPS if arr in g["arrs"])
-    window = _window(len(t), group["degree"])
+    jump_times = sorted({j for u in INPUTS for j in detect_jumps(t, cols[u])})
+    window = _window(t, jump_times, group["degree"])
     if len(t) < window:
         raise ValueError(f"record has {len(t)} samples, fewer than the window of {window}")
     return savgol_jets(t, cols, group["orders"], window, group["degree"])
@@ -107,10 +108,10 @@ def residuals(t, signals, jump_times=None):
     t, cols = _check(t, signals)
     if jump_times is None:
         jump_times = sorted({j for u in INPUTS for j in detect_jumps(t, cols[u])})
-    sigmas = {x: noise_sigma(cols[x], t) for x in ORDERS} if NORMALISE else None
+    sigmas = {x: noise_level(cols[x], t)[0] for x in ORDERS} if NORMALISE else None
     values, valid, statistic = {}, {}, {}
     for group in GROUPS:
-        window = _window(len(t), group["degree"])
+        window = _window(t, jump_times, group["degree"])
         if len(t) < window:
             raise ValueError(f"record has {len(t)} samples, fewer than the window of {window}")
         jets = savgol_jets(t, cols, group["orders"], window, group["degree"])

@@ -43,6 +43,46 @@ def _derivative_weights(pinv, degree, order, x0):
     return w
 
 
+def _poly_derivative(coef, order, u):
+    """``order``-th derivative at abscissae ``u`` of the polynomial ``sum_p coef[p] u^p``."""
+    out = np.zeros(len(u))
+    for p in range(order, len(coef)):
+        out = out + coef[p] * (math.factorial(p) / math.factorial(p - order)) * u ** (p - order)
+    return out
+
+
+#: Longest default Savitzky-Golay window (samples): 40 ms at the friction drive's 10 kHz.
+MAX_WINDOW = 401
+#: The default window is at most this fraction of the shortest hold between input jumps (so that
+#: most of every hold is unmasked), and of the record.
+HOLD_FRACTION = 1.0 / 3.0
+RECORD_FRACTION = 0.2
+
+
+def default_window(t, jump_times, degree):
+    """The default Savitzky-Golay window (odd, in samples) for a record ``t`` with input jumps.
+
+    ``min(MAX_WINDOW, HOLD_FRACTION x the shortest hold between input jumps, RECORD_FRACTION x the
+    record)`` in samples, rounded down to odd, and at least ``degree + 3`` (rounded up to odd). It
+    depends on the sampling and on the input's holds, never on the record's length alone: a 10 s
+    and a 100 s record of the same process get the same window.
+    """
+    t = np.asarray(t, dtype=float)
+    n = len(t)
+    limit = min(float(MAX_WINDOW), RECORD_FRACTION * n)
+    jumps = sorted({float(j) for j in jump_times if t[0] < j < t[-1]})
+    if len(jumps) >= 2:
+        idx = np.searchsorted(t, jumps)
+        hold = int(np.min(np.diff(idx)))
+        if hold > 0:
+            limit = min(limit, HOLD_FRACTION * hold)
+    w = int(limit)
+    if w % 2 == 0:
+        w -= 1
+    low = degree + 3 + degree % 2
+    return max(w, low)
+
+
 def savgol_uniform(x, h, window, degree, max_order):
     """Savitzky–Golay estimates of ``x`` and its derivatives up to ``max_order`` on a uniform grid.
 
@@ -57,15 +97,18 @@ def savgol_uniform(x, h, window, degree, max_order):
     vander = u[:, None] ** np.arange(degree + 1)[None, :]
     pinv = np.linalg.pinv(vander)
     out = np.empty((max_order + 1, n))
+    # the edge estimates: the first/last full window's fitted coefficients (degree + 1 numbers each),
+    # then the polynomial differentiated at every off-centre abscissa -- O(window * degree) memory,
+    # never a (window/2 x window) weight matrix
+    head_coef = pinv @ x[:window] if m else None
+    tail_coef = pinv @ x[n - window:] if m else None
     for k in range(max_order + 1):
         scale = 1.0 / h ** k
         centre = _derivative_weights(pinv, degree, k, 0.0) * scale
         out[k, m:n - m] = np.correlate(x, centre, mode="valid")
-        head = np.array([_derivative_weights(pinv, degree, k, float(i - m)) for i in range(m)]) * scale
-        tail = np.array([_derivative_weights(pinv, degree, k, float(i + 1)) for i in range(m)]) * scale
         if m:
-            out[k, :m] = head @ x[:window]
-            out[k, n - m:] = tail @ x[n - window:]
+            out[k, :m] = _poly_derivative(head_coef, k, np.arange(-m, 0, dtype=float)) * scale
+            out[k, n - m:] = _poly_derivative(tail_coef, k, np.arange(1, m + 1, dtype=float)) * scale
     return out
 
 
@@ -182,14 +225,37 @@ def savgol_jets(t, signals, orders, window, degree):
     return jets
 
 
+#: Windows masked at the start of a record (the switch-on transient, whose smoothing bias the noise
+#: model does not cover); one window at its end.
+START_WINDOWS = 2
+
+
 def savgol_valid(t, jump_times, window):
-    """True where local fits of ``window`` samples see no input jump, and not within one window of
-    the record's ends (the off-centre fits of the first and last half-window are noisier than the
+    """True where local fits of ``window`` samples see no input jump, not within ``START_WINDOWS``
+    windows of the record's start and one window of its end (the off-centre fits of the first and last half-window are noisier than the
     normalisation assumes, and a record often starts in a switch-on transient whose smoothing bias
     the noise model does not cover)."""
     m = window // 2
     radius = (m + 1) * float(np.max(np.diff(t)))
-    return ~(jump_mask(t, jump_times, radius) | edge_mask(len(t), window))
+    mask = jump_mask(t, jump_times, radius) | edge_mask(len(t), window)
+    mask[:START_WINDOWS * window] = True
+    return ~mask
+
+
+#: Noise levels are never taken below this fraction of the signal's peak magnitude (about 120 dB, the
+#: resolution of a 20-bit converter): on noise-free data the normalised residual stays in units of this
+#: floor instead of silently falling back to raw units.
+NOISE_FLOOR = 1e-6
+
+
+def noise_level(x, t=None):
+    """``(sigma, floored)``: :func:`noise_sigma` of ``x``, but at least ``NOISE_FLOOR x max|x|``
+    (``NOISE_FLOOR`` itself for an all-zero signal); ``floored`` tells whether the floor was used."""
+    x = np.asarray(x, dtype=float)
+    sigma = noise_sigma(x, t)
+    peak = float(np.max(np.abs(x))) if len(x) else 0.0
+    floor = NOISE_FLOOR * (peak if peak > 0 else 1.0)
+    return (sigma, False) if sigma >= floor else (floor, True)
 
 
 def noise_sigma(x, t=None):

@@ -43,7 +43,8 @@ class FdiReport:
             "signature": {"arrs": list(self.signature.arrs), "faults": list(self.signature.faults),
                           "matrix": self.signature.matrix()},
             "calibration": {"source": self.calibration.source, "rule": self.calibration.rule(),
-                            "checked_after": self.checked_after},
+                            "checked_after": self.checked_after, "warnings": list(self.calibration.warnings)},
+            "noise": {"sigma": dict(self.residuals.noise or {}), "floored": list(self.residuals.noise_floored)},
             "masking": {"jump_source": self.residuals.jump_source, "jump_times": self.residuals.jump_times},
             "differentiator": self.residuals.differentiator,
             "parameters": dict(self.parameters),
@@ -53,6 +54,11 @@ class FdiReport:
         lines = [f"calibration: {self.calibration.source}", f"  rule: {self.calibration.rule()}"]
         if self.checked_after is not None:
             lines.append(f"  alarms are checked only after t = {self.checked_after:g}")
+        for w in self.calibration.warnings:
+            lines.append(f"  warning: {w}")
+        if self.residuals.noise_floored:
+            lines.append(f"  note: no measurable noise on {', '.join(self.residuals.noise_floored)}: noise level "
+                         "taken as 1e-6 x the signal's peak (noise-free data; any inconsistency alarms)")
         d = self.residuals.differentiator
         lines.append("derivatives: " + ", ".join(f"{k}={v}" for k, v in d.items()))
         jt = ", ".join(f"{x:g}" for x in self.residuals.jump_times) or "none"
@@ -96,6 +102,77 @@ def _window_source(until: float, record: Any, default: bool) -> str:
                "pass --calibrate NOMINAL.csv to calibrate on a separate fault-free record)" if default else ""))
 
 
+#: Simulated nominal records used by :func:`calibrate_from_model`, and the most samples each.
+MODEL_SEEDS = (1001, 1002)
+MODEL_MAX_SAMPLES = 200_000
+
+
+def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, *, quantile: float = QUANTILE,
+                         margin: float = MARGIN, persistence: int = PERSISTENCE,
+                         seeds: tuple[int, ...] = MODEL_SEEDS) -> Calibration:
+    """Thresholds from nominal records simulated by ``model`` at ``record``'s sampling and noise level.
+
+    ``model`` is anything with ``simulate(seed=, t_end=, dt=, snr_db=, parameters=)`` returning ``t``,
+    ``inputs``, ``outputs`` and ``jump_times`` (a :class:`rpinn.elimination.model.Model`): each seed
+    gives a noise-free nominal record with the model's own input staircase, as long as the record
+    (at most :data:`MODEL_MAX_SAMPLES` samples) at its sampling interval, with the generator's
+    parameter values; white noise of the standard deviation estimated on each signal of ``record``
+    (:func:`kernels.noise_level`) is added. No sample of ``record`` enters the thresholds, so a fault
+    anywhere in it is detected.
+
+    Raises
+    ------
+    DataError
+        A non-uniform record, or a model that cannot simulate (the message says why).
+    """
+    from . import kernels as K
+
+    t, cols, _, path = generator.read(record)
+    if len(t) < 3 or not K.is_uniform(t, 1e-3):
+        raise DataError("the record is not uniformly sampled: cannot simulate nominal records like it",
+                        file=path, fix="pass --calibrate NOMINAL.csv (a fault-free record)")
+    dt = float((t[-1] - t[0]) / (len(t) - 1))
+    n = min(len(t), MODEL_MAX_SAMPLES)
+    sigma = {x: K.noise_level(cols[x], t)[0] for x in generator.orders}
+    pieces = []
+    for seed in seeds:
+        try:
+            sim = model.simulate(seed=seed, t_end=n * dt, dt=dt, snr_db=float("inf"),
+                                 parameters=dict(generator.parameters))
+        except Exception as exc:  # a SimulationError, or a model without a simulation section
+            raise DataError(f"cannot simulate nominal records to calibrate on ({exc})", file=path,
+                            fix="pass --calibrate NOMINAL.csv (a fault-free record)") from None
+        rng = np.random.default_rng(seed)
+        signals = {**sim.inputs, **sim.outputs}
+        noisy = {x: np.asarray(signals[x], dtype=float) + sigma.get(x, 0.0) * rng.standard_normal(len(sim.t))
+                 for x in signals}
+        jumps = sorted(float(j) for times in getattr(sim, "jump_times", {}).values() for j in times)
+        pieces.append(generator.evaluate({"t": sim.t, "signals": noisy, "jump_times": jumps}))
+    res = _concatenate(pieces)
+    noise = ", ".join(f"{x}={v:.3g}" for x, v in sigma.items())
+    source = (f"{len(seeds)} nominal records simulated by the model ({len(pieces[0].t)} samples at dt={dt:g}, "
+              f"noise estimated from {path or 'the data'}: {noise}); no sample of the record is used")
+    return calibrate(res, source=source, **_rule(quantile, margin, persistence))
+
+
+def _concatenate(pieces: list[Residuals]) -> Residuals:
+    """One Residuals of several records (time shifted to follow each other) for a pooled calibration."""
+    first = pieces[0]
+    ts, shift = [], 0.0
+    for p in pieces:
+        ts.append(p.t - p.t[0] + shift)
+        shift = float(ts[-1][-1]) + 1.0
+    names = first.names
+    full = lambda a, n: np.broadcast_to(np.asarray(a, dtype=float), (n,))
+    scale = None
+    if first.scale is not None:
+        scale = {k: np.concatenate([full(p.scale[k], len(p.t)) for p in pieces]) for k in names}
+    return Residuals(t=np.concatenate(ts), values={k: np.concatenate([p.values[k] for p in pieces]) for k in names},
+                     valid={k: np.concatenate([p.valid[k] for p in pieces]) for k in names},
+                     differentiator=first.differentiator, scale=scale, noise=first.noise,
+                     noise_floored=first.noise_floored)
+
+
 def calibrate_generator(generator: ResidualGenerator, *, nominal: Any = None, data: Any = None,
                         fault_free_until: float | None = None, quantile: float = QUANTILE,
                         margin: float = MARGIN, persistence: int = PERSISTENCE,
@@ -123,7 +200,7 @@ def calibrate_generator(generator: ResidualGenerator, *, nominal: Any = None, da
 def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None, *,
              after: float | None = None, jump_times=None, quantile: float | None = None,
              margin: float | None = None, persistence: int | None = None,
-             source: str | None = None) -> FdiReport:
+             source: str | None = None, model: Any = None) -> FdiReport:
     """The whole FDI pipeline on one record: residuals (evaluated once), thresholds, alarms, isolation.
 
     Parameters
@@ -139,8 +216,11 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
           names its ``path``);
         - a time ``T``: the record itself up to ``T`` is declared fault-free, and alarms are
           checked only after ``T``;
-        - ``None`` (default): the same with ``T`` at the first
-          :data:`DEFAULT_FAULT_FREE_FRACTION` (25 %) of the record; the report says so.
+        - ``None`` (default) with a ``model``: nominal records simulated by the model at the
+          record's sampling and noise level (:func:`calibrate_from_model`);
+        - ``None`` without a model: the record up to the first
+          :data:`DEFAULT_FAULT_FREE_FRACTION` (25 %), declared fault-free; the report says so and
+          warns when that window does not look fault-free.
     after : float, optional
         Check alarms only for ``t > after`` (default: the end of the calibration window, if any).
     jump_times : optional
@@ -150,6 +230,8 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
         thresholds are calibrated here.
     source : str, optional
         Description of the calibration data for the report (default: derived as above).
+    model : optional
+        A model that can ``simulate`` (used only when ``calibration`` is None).
 
     Raises
     ------
@@ -166,6 +248,8 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
             raise DataError(f"threshold rule {sorted(given)} given with ready thresholds", where="calibration",
                             fix="calibrate with the rule, or drop it")
         cal = calibration
+    elif calibration is None and model is not None:
+        cal = calibrate_from_model(generator, model, record, **rule)
     elif calibration is None or (isinstance(calibration, numbers.Real) and not isinstance(calibration, bool)):
         t0, t1 = float(res.t[0]), float(res.t[-1])
         until = t0 + DEFAULT_FAULT_FREE_FRACTION * (t1 - t0) if calibration is None else float(calibration)

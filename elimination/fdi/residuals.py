@@ -58,6 +58,8 @@ class Residuals:
     differentiator: dict[str, Any] = field(default_factory=dict)
     scale: dict[str, np.ndarray] | None = None
     noise: dict[str, float] | None = None
+    #: signals whose estimated noise was below ``kernels.NOISE_FLOOR`` x their peak (noise-free data)
+    noise_floored: list[str] = field(default_factory=list)
 
     @property
     def names(self) -> list[str]:
@@ -208,6 +210,10 @@ class ResidualGenerator:
     def names(self) -> list[str]:
         return [a.name for a in self.arrs]
 
+    def read(self, data: Any) -> tuple[np.ndarray, dict[str, np.ndarray], list[float] | None, str | None]:
+        """``(t, columns, jump_times or None, path)`` of a record, checked (the columns the ARRs need)."""
+        return self._read(data)
+
     def _read(self, data: Any) -> tuple[np.ndarray, dict[str, np.ndarray], list[float] | None, str | None]:
         t, cols, jumps, path = _columns(data)
         if t.ndim != 1:
@@ -238,9 +244,10 @@ class ResidualGenerator:
             diff, _names, orders = self.groups[0]
         else:
             diff, _names, orders = self.group_of(arr)
-        return diff.jets(t, cols, orders, jumps or [])
+        return diff.for_record(t, jumps or []).jets(t, cols, orders, jumps or [])
 
-    def evaluate(self, data: Any, *, jump_times: Iterable[float] | None = None) -> Residuals:
+    def evaluate(self, data: Any, *, jump_times: Iterable[float] | None = None,
+                 noise_levels: Mapping[str, tuple[float, bool]] | None = None) -> Residuals:
         """Residuals of the chosen ARRs on ``data``.
 
         ``data`` is a :class:`~rpinn.elimination.arr.DataSet`, a mapping
@@ -262,7 +269,9 @@ class ResidualGenerator:
         else:
             jumps, source = [], "none"
         values, valid, scale_all, noise = {}, {}, {}, None
-        for diff, names, orders in self.groups:
+        floored: list[str] = []
+        groups = [(d.for_record(t, jumps), names, orders) for d, names, orders in self.groups]
+        for diff, names, orders in groups:
             try:
                 jets = diff.jets(t, cols, orders, jumps)
             except DataError as exc:
@@ -277,8 +286,11 @@ class ResidualGenerator:
             if cov is None:  # normalisation is all or nothing across the ARRs
                 scale_all = None
                 continue
-            if noise is None:
-                noise = {x: K.noise_sigma(cols[x], t) for x in self.orders}
+            if noise is None:  # ``noise_levels`` given: a record evaluated in chunks (fdi.chunked) pins them
+                levels = ({x: tuple(noise_levels[x]) for x in self.orders} if noise_levels is not None
+                          else {x: K.noise_level(cols[x], t) for x in self.orders})
+                noise = {x: v[0] for x, v in levels.items()}
+                floored = [x for x, v in levels.items() if v[1]]
             covs = {x: cov for x in orders}
             for name in names:
                 with np.errstate(all="ignore"):
@@ -286,16 +298,16 @@ class ResidualGenerator:
                     scale_all[name] = K.residual_scale(g, noise, covs) if g else np.zeros(len(t))
         values = {n: values[n] for n in self.names}
         valid = {n: valid[n] for n in self.names}
-        desc = self.groups[0][0].resolved(len(t), self.groups[0][2])
-        if len(self.groups) > 1:
-            per = {n: d.resolved(len(t), o) for d, names, o in self.groups for n in names}
+        desc = groups[0][0].resolved(len(t), groups[0][2])
+        if len(groups) > 1:
+            per = {n: d.resolved(len(t), o) for d, names, o in groups for n in names}
             for key in desc:
                 vals = {n: per[n].get(key) for n in self.names}
                 if len(set(map(repr, vals.values()))) > 1:
                     desc[key] = vals
         return Residuals(t=t, values=values, valid=valid, jump_times=jumps, jump_source=source,
                          differentiator=desc, scale=scale_all if scale_all else None,
-                         noise=noise if scale_all else None)
+                         noise=noise if scale_all else None, noise_floored=floored if scale_all else [])
 
 
 def _orders(compiled: Iterable[CompiledArr]) -> dict[str, int]:

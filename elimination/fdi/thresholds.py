@@ -15,6 +15,14 @@ not show (another noise realisation, slightly different operating points).
 An ARR *alarms* when ``|z_j| > threshold_j`` holds for ``persistence``
 consecutive valid samples (default 1); its first alarm time is the sample
 completing that run. Plots show ``|z_j| / threshold_j`` (1 is the threshold).
+
+A normalised threshold is never below :data:`MIN_THRESHOLD` noise standard
+deviations (a calibration record that fits the model exactly does not make
+every noise sample an alarm). The calibration is checked, never trusted blindly:
+when its statistic reaches :data:`SUSPECT_RATIO` x the floor or changes over the
+calibration window (the 0.99-quantiles of its two halves differ by more than
+:data:`DRIFT_RATIO`), :attr:`Calibration.warnings` says that a fault (or a model
+that does not fit) may have been absorbed into the threshold.
 """
 from __future__ import annotations
 
@@ -31,6 +39,12 @@ QUANTILE = 0.999
 MARGIN = 2.0
 PERSISTENCE = 1
 MIN_SAMPLES = 50
+#: Smallest threshold of a normalised statistic (noise standard deviations).
+MIN_THRESHOLD = 6.0
+#: A calibration statistic above SUSPECT_RATIO x MIN_THRESHOLD does not look like noise.
+SUSPECT_RATIO = 20.0
+#: Ratio of the 0.99-quantiles of the calibration window's two halves above which it looks non-stationary.
+DRIFT_RATIO = 4.0
 
 
 @dataclass(frozen=True)
@@ -54,15 +68,18 @@ class Calibration:
     persistence: int = PERSISTENCE
     source: str = ""
     normalised: bool = False
+    warnings: list[str] = field(default_factory=list)
 
     def rule(self) -> str:
         stat = "|r / sigma_r|" if self.normalised else "|r|"
-        return (f"threshold = {self.margin:g} x {self.quantile:g}-quantile of {stat} on fault-free data"
+        floor = f" (at least {MIN_THRESHOLD:g})" if self.normalised else ""
+        return (f"threshold = {self.margin:g} x {self.quantile:g}-quantile of {stat} on fault-free data{floor}"
                 f"{'' if self.persistence <= 1 else f'; alarm after {self.persistence} samples in a row'}")
 
     def to_dict(self) -> dict[str, Any]:
         return {"quantile": self.quantile, "margin": self.margin, "persistence": self.persistence,
                 "source": self.source, "normalised": self.normalised, "rule": self.rule(),
+                "warnings": list(self.warnings),
                 "thresholds": {k: asdict(v) for k, v in self.thresholds.items()}}
 
     @classmethod
@@ -71,8 +88,9 @@ class Calibration:
             th = {k: Threshold(**v) for k, v in d["thresholds"].items()}
             return cls(thresholds=th, quantile=float(d["quantile"]), margin=float(d["margin"]),
                        persistence=int(d["persistence"]), source=str(d.get("source", "")),
-                       normalised=bool(d.get("normalised", False)))
-        except (KeyError, TypeError, ValueError) as exc:
+                       normalised=bool(d.get("normalised", False)),
+                       warnings=[str(w) for w in d.get("warnings", [])])
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise FormatError(f"bad calibration record ({exc})", fix="write it with Calibration.to_dict()") from None
 
 
@@ -108,7 +126,7 @@ def calibrate(nominal: Residuals, *, quantile: float = QUANTILE, margin: float =
     sel = np.ones(len(nominal.t), dtype=bool)
     if window is not None:
         sel = (nominal.t >= window[0]) & (nominal.t <= window[1])
-    out = {}
+    out, warnings = {}, []
     for name in nominal.names:
         r = np.abs(nominal.statistic(name)[nominal.valid[name] & sel])
         if len(r) < min_samples:
@@ -118,11 +136,25 @@ def calibrate(nominal: Residuals, *, quantile: float = QUANTILE, margin: float =
         q = float(np.quantile(r, quantile))
         scale = float(1.482602218505602 * np.median(r))  # robust sigma of a zero-mean residual
         thr = margin * q
+        if nominal.normalised:
+            thr = max(thr, MIN_THRESHOLD)
+            if q > SUSPECT_RATIO * MIN_THRESHOLD:
+                warnings.append(f"{name}: the calibration data reach |r / sigma_r| = {q:.3g} (0.999-quantile), far "
+                                "above noise: they may not be fault-free (or the model or its parameters do not "
+                                "fit them), and a fault in them is absorbed into the threshold")
+        half = len(r) // 2
+        if half >= min_samples:
+            a, b = float(np.quantile(r[:half], 0.99)), float(np.quantile(r[half:], 0.99))
+            lo, hi = min(a, b), max(a, b)
+            if hi > DRIFT_RATIO * max(lo, MIN_THRESHOLD / 2 if nominal.normalised else 0.0) and hi > 0:
+                warnings.append(f"{name}: the residual changes over the calibration data (0.99-quantile "
+                                f"{a:.3g} in the first half, {b:.3g} in the second): a fault may be absorbed "
+                                "into the threshold; calibrate on a known fault-free record (--calibrate)")
         if thr == 0.0:  # exact data: anything nonzero beyond rounding is an alarm
             thr = float(np.finfo(float).eps) * max(1.0, float(np.max(r)))
         out[name] = Threshold(arr=name, threshold=thr, quantile_value=q, scale=scale, n_samples=int(len(r)))
     return Calibration(thresholds=out, quantile=quantile, margin=margin, persistence=int(persistence),
-                       source=source, normalised=nominal.normalised)
+                       source=source, normalised=nominal.normalised, warnings=warnings)
 
 
 @dataclass(frozen=True)

@@ -72,8 +72,17 @@ def test_default_calibration_is_stated(records):
     rep = json.loads(r.stdout)
     assert list(rep["arrs"]) == ["ARR1", "ARR3"]
     src = rep["calibration"]["source"]
-    assert "declared fault-free" in src and "no --calibrate given" in src
-    assert rep["calibration"]["checked_after"] == pytest.approx(0.25 * 0.9999)
+    assert "simulated by the model" in src and "no sample of the record is used" in src
+    assert rep["calibration"]["checked_after"] is None      # the whole record is checked
+
+
+def test_fault_free_until_window_is_stated(records):
+    r = invoke("residuals", "friction", "--data", str(records / "f1.csv"), "--bundle", BUNDLE, "--arrs", "ARR1,ARR3",
+               "--fault-free-until", "0.25", "--format", "json")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert "declared fault-free" in rep["calibration"]["source"]
+    assert rep["calibration"]["checked_after"] == pytest.approx(0.25)
 
 
 def test_user_errors_are_one_line(records, tmp_path):

@@ -80,7 +80,7 @@ def test_masking_around_jumps_and_edges():
     h = t[1] - t[0]
     near = (np.abs(t - 1.0) <= 11 * h + 1e-12) | (np.abs(t - 3.0) <= 11 * h + 1e-12)
     edges = np.zeros_like(v)
-    edges[:21] = edges[-21:] = True  # one full window at each end
+    edges[:42] = edges[-21:] = True  # two full windows at the start (switch-on transient), one at the end
     np.testing.assert_array_equal(v, ~(near | edges))
     assert res.jump_source == "data" and res.jump_times == [1.0, 3.0]
     res2 = gen.evaluate(data, jump_times=[2.0])

@@ -1,0 +1,103 @@
+"""Default FDI settings chosen from the data, not from the record's length (issue 15)."""
+from __future__ import annotations
+
+import math
+import numpy as np
+import pytest
+
+from helpers import load_system
+from rpinn.elimination.fdi import ResidualGenerator, diagnose, kernels as K
+from rpinn.elimination.fdi.differentiators import SavitzkyGolay
+from rpinn.elimination.fdi.thresholds import MIN_THRESHOLD
+
+from conftest import as_columns
+
+
+@pytest.fixture(scope="module")
+def gen(friction_bundle):
+    return ResidualGenerator(friction_bundle)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_system("friction")
+
+
+def test_default_window_does_not_grow_with_the_record():
+    h = 1e-4
+    for n in (10_000, 100_000, 1_000_000):
+        t = np.arange(n) * h
+        assert K.default_window(t, [], 2) == K.MAX_WINDOW
+    t = np.arange(100_000) * h
+    # holds of 0.03 s (300 samples): a third of the shortest hold
+    assert K.default_window(t, [0.1, 0.13, 0.2], 2) == 99
+    assert K.default_window(np.arange(50) * h, [], 3) == 9          # a fifth of a short record, odd
+    assert K.default_window(np.arange(12) * h, [], 3) == 7          # never below degree + 3 (odd)
+
+
+def test_edge_estimates_match_the_dense_formula():
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal(301)
+    window, degree = 41, 3
+    got = K.savgol_uniform(x, 0.01, window, degree, 2)
+    m = window // 2
+    u = np.arange(-m, m + 1, dtype=float)
+    pinv = np.linalg.pinv(u[:, None] ** np.arange(degree + 1)[None, :])
+    for k in range(3):
+        head = np.array([K._derivative_weights(pinv, degree, k, float(i - m)) for i in range(m)]) / 0.01 ** k
+        tail = np.array([K._derivative_weights(pinv, degree, k, float(i + 1)) for i in range(m)]) / 0.01 ** k
+        np.testing.assert_allclose(got[k, :m], head @ x[:window], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(got[k, -m:], tail @ x[-window:], rtol=1e-9, atol=1e-9)
+
+
+def test_a_ten_second_record_finds_the_fault(gen, model, simulate_friction):
+    sim = pytest.importorskip("rpinn.elimination.simulation")
+    rec = sim.simulate("friction", seed=2, t_end=10.0, snr_db=50.0, faults=[sim.parse_fault("f2=3@5")])
+    rep = diagnose(gen, as_columns(rec), model=model)
+    windows = set(rep.residuals.differentiator["window"].values()) if isinstance(
+        rep.residuals.differentiator["window"], dict) else {rep.residuals.differentiator["window"]}
+    assert max(windows) <= K.MAX_WINDOW
+    assert list(rep.diagnosis.diagnosis) == ["f2"]
+    assert min(a.first_alarm for a in rep.alarms.values() if a.alarm) > 4.9
+
+
+def test_model_calibration_does_not_absorb_an_early_fault(gen, model):
+    sim = pytest.importorskip("rpinn.elimination.simulation")
+    rec = as_columns(sim.simulate("friction", seed=2, snr_db=50.0, faults=[sim.parse_fault("f4=10@0")]))
+    rep = diagnose(gen, rec, model=model)
+    assert "simulated by the model" in rep.calibration.source
+    assert "f4" in rep.diagnosis.diagnosis      # (f5 shares its column in these three ARRs)
+    # the old default (the record's first 25 % declared fault-free) absorbs it -- and now says so
+    old = diagnose(gen, rec)
+    assert old.calibration.warnings and "fault" in old.calibration.warnings[0]
+    assert "warning:" in old.to_text()
+
+
+def test_noise_free_inconsistent_data_alarm(gen, model):
+    t = np.arange(3000) * 1e-4
+    rec = {"t": t, "signals": {"U": np.ones_like(t), "y1": 2 * np.ones_like(t), "y2": 3 * np.ones_like(t)},
+           "jump_times": []}
+    res = gen.evaluate(rec)
+    assert sorted(res.noise_floored) == ["U", "y1", "y2"]
+    assert all(v == pytest.approx(1e-6 * p) for v, p in zip((res.noise["U"], res.noise["y1"], res.noise["y2"]),
+                                                            (1, 2, 3)))
+    rep = diagnose(gen, rec, model=model)
+    assert any(a.alarm for a in rep.alarms.values())
+    assert "no measurable noise" in rep.to_text()
+
+
+def test_normalised_thresholds_have_a_floor(gen, model):
+    sim = pytest.importorskip("rpinn.elimination.simulation")
+    clean = as_columns(sim.simulate("friction", seed=3, snr_db=math.inf))
+    rep = diagnose(gen, clean, 0.5)
+    assert all(th.threshold >= MIN_THRESHOLD for th in rep.calibration.thresholds.values())
+    assert f"at least {MIN_THRESHOLD:g}" in rep.calibration.rule()
+
+
+def test_for_record_fixes_the_window(simulate_friction):
+    rec = simulate_friction(seed=1)
+    t = rec.t
+    jumps = sorted(x for v in rec.jump_times.values() for x in v)
+    d = SavitzkyGolay(degree=2).for_record(t, jumps)
+    assert d.window == K.default_window(t, jumps, 2) <= K.MAX_WINDOW
+    assert SavitzkyGolay(window=51, degree=2).for_record(t, jumps).window == 51
