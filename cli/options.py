@@ -151,6 +151,16 @@ def fdi_options(fn):
     ])(fn)
 
 
+no_sidecar_option = click.option("--no-sidecar", "no_sidecar", is_flag=True,
+                                 help="Ignore the data files' JSON sidecars (FILE.json): jump times are then "
+                                      "detected in the inputs.")
+
+
+def load_data(model, path: str, no_sidecar: bool = False):
+    """A record of ``model`` from ``--data``-like options (the sidecar checked, or ignored with --no-sidecar)."""
+    return model.load_data(path, sidecar=not no_sidecar)
+
+
 calibrate_option = click.option("--calibrate", "nominal_path", type=click.Path(dir_okay=False), default=None,
                                 help="Fault-free record for the thresholds (default: nominal records simulated by "
                                      "the model at the sampling and noise level of --data).")

@@ -15,6 +15,7 @@ from rpinn.elimination.arr.fleet import is_many
 @click.option("--data", "data_path", required=True,
               help="Record to diagnose (CSV/.npz/.parquet); a glob or a folder: a fleet, one row per record.")
 @O.calibrate_option
+@O.no_sidecar_option
 @click.option("--fault-free-until", type=float, default=None,
               help="Calibrate on the data up to this time instead (declared fault-free).")
 @O.fdi_options
@@ -24,7 +25,8 @@ from rpinn.elimination.arr.fleet import is_many
               help="Write one PNG per ARR (normalised residual, threshold, masked zones, fault time).")
 @O.output_option("Write the report here (a fleet's table: .parquet or .csv).")
 @O.fleet_options
-def residuals(system, data_path, nominal_path, fault_free_until, fmt, plots_dir, output, scheduler, workers, **fdi):
+def residuals(system, data_path, nominal_path, fault_free_until, fmt, plots_dir, output, scheduler, workers, no_sidecar,
+              **fdi):
     """Evaluate the ARRs of SYSTEM on --data: alarms (and when), and the single-fault diagnosis.
 
     Thresholds are calibrated on fault-free data: --calibrate NOMINAL.csv, an
@@ -43,8 +45,8 @@ def residuals(system, data_path, nominal_path, fault_free_until, fmt, plots_dir,
         calibration = nominal_path if fault_free_until is None else None
         return O.write_rows(diagnose_fleet(gen, data_path, calibration, scheduler=scheduler, workers=workers,
                                            **O.rule(fdi)), output)
-    data = model.load_data(data_path)
-    report = diagnose(gen, data, model.load_data(nominal_path) if nominal_path else fault_free_until,
+    data = O.load_data(model, data_path, no_sidecar)
+    report = diagnose(gen, data, O.load_data(model, nominal_path, no_sidecar) if nominal_path else fault_free_until,
                       model=model if fault_free_until is None else None, **O.rule(fdi))
     if plots_dir:
         plots.write_plots(report, plots_dir, plots.fault_times(data.meta))

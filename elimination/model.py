@@ -189,15 +189,17 @@ class Model:
         from .simulation.refine import refine_output_error
         return refine_output_error(self, data, start, **kw)
 
-    def load_data(self, path: str | Path):
-        """A measured record of this model's inputs and outputs (:func:`rpinn.elimination.arr.load_data`)."""
+    def load_data(self, path: str | Path, *, sidecar: bool = True):
+        """A measured record of this model's inputs and outputs (:func:`rpinn.elimination.arr.load_data`;
+        ``sidecar=False`` ignores the record's sidecar)."""
         from .arr import load_data, read_table
         if not self.derived:
-            return load_data(path, inputs=list(self.inputs), outputs=list(self.outputs), system=self.name)
+            return load_data(path, inputs=list(self.inputs), outputs=list(self.outputs), system=self.name,
+                             sidecar=sidecar)
         from .polynomial_twin import derived_signals
         present = [] if str(path).endswith(".npz") else [d for d in self.derived if d in read_table(str(path))[0]]
         data = load_data(path, inputs=list(self.original.inputs) + present, outputs=list(self.outputs),
-                         system=self.name)
+                         system=self.name, sidecar=sidecar)
         data.inputs.update(derived_signals(self, data.inputs))  # derived inputs recomputed from the originals
         return data
 

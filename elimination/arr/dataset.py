@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import csv
 import difflib
+import hashlib
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -195,22 +197,90 @@ def _read_parquet(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
     return header, cols
 
 
+#: The fix every sidecar mismatch names.
+SIDECAR_FIX = ("the sidecar belongs to another record: regenerate both with `rpinn simulate -o FILE`, delete the "
+               "sidecar, or pass --no-sidecar to ignore it")
+
+
+def content_hash(data: bytes) -> str:
+    """The content hash a sidecar records for its table (``sha256:<hex>`` of the file's bytes)."""
+    return "sha256:" + hashlib.sha256(data).hexdigest()
+
+
 def _sidecar(path: str) -> dict[str, Any]:
     side = Path(path + ".json")
     if not side.exists():
         return {}
     try:
         meta = json.loads(side.read_text())
-    except (OSError, ValueError) as exc:
-        raise DataError(f"the sidecar is not valid JSON ({exc})", file=str(side),
-                        fix="repair or delete the sidecar (it is optional)") from None
+    except (OSError, ValueError, RecursionError) as exc:
+        raise DataError(f"the sidecar is not valid JSON ({str(exc)[:200]})", file=str(side),
+                        fix="repair or delete the sidecar (it is optional), or pass --no-sidecar") from None
     if not isinstance(meta, dict):
-        raise DataError("the sidecar is not a JSON object", file=str(side), fix="repair or delete the sidecar")
+        raise DataError("the sidecar is not a JSON object", file=str(side),
+                        fix="repair or delete the sidecar, or pass --no-sidecar")
     return meta
 
 
+def _check_columns(meta: dict[str, Any], path: str) -> None:
+    cols = meta.get("columns")
+    if cols is not None and (not isinstance(cols, dict) or not isinstance(cols.get("states") or [], list)
+                             or not all(isinstance(x, str) for x in (cols.get("states") or []))):
+        raise DataError("'columns' is not an object with a list of state names", file=path + ".json",
+                        fix=SIDECAR_FIX)
+
+
+def _check_sidecar(meta: dict[str, Any], path: str, t: np.ndarray, inputs: Sequence[str],
+                   system: str | None) -> dict[str, list[float]]:
+    """Check a sidecar against its record; return its jump times ``{input: [times]}`` (validated)."""
+    side = path + ".json"
+
+    def bad(what: str) -> DataError:
+        return DataError(what, file=side, fix=SIDECAR_FIX)
+
+    name = meta.get("system")
+    if system is not None and name is not None and name != system:
+        raise bad(f"the sidecar is for system {name!r}, the model is {system!r}")
+    record = meta.get("record")
+    if record is not None:
+        if not isinstance(record, dict):
+            raise bad("'record' is not an object")
+        rows = record.get("rows")
+        if rows is not None and (isinstance(rows, bool) or not isinstance(rows, int) or rows != t.size):
+            raise bad(f"the sidecar describes {rows!r} rows, the record has {t.size}")
+        digest = record.get("hash")
+        if digest is not None:
+            try:
+                actual = content_hash(Path(path).read_bytes())
+            except OSError as exc:
+                raise DataError(f"cannot read the file ({exc})", file=path, fix="check the path") from None
+            if digest != actual:
+                raise bad("the record's content hash differs from the sidecar's (the file was edited or the "
+                          "sidecar is another record's)")
+    raw = meta.get("jump_times")
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise bad("'jump_times' is not an object {input: [times]}")
+    t0, t1 = float(t[0]), float(t[-1])
+    out: dict[str, list[float]] = {}
+    for u, times in raw.items():
+        if not isinstance(times, list):
+            raise bad(f"jump_times.{u} is not a list of times")
+        vals = []
+        for x in times:
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise bad(f"jump_times.{u} has a non-finite or non-numeric time {x!r}")
+            if not t0 <= x <= t1:
+                raise bad(f"jump_times.{u} has the time {x!r}, outside the record [{t0:g}, {t1:g}]")
+            vals.append(float(x))
+        if u in inputs:
+            out[u] = sorted(vals)
+    return out
+
+
 def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str], min_rows: int = 10,
-              system: str | None = None) -> DataSet:
+              system: str | None = None, sidecar: bool = True) -> DataSet:
     """Load a data set for a model with the given input and output names.
 
     Parameters
@@ -218,7 +288,12 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
     path : CSV file, ``.npz`` or ``.parquet`` (pyarrow); a sidecar ``<path>.json`` is read when present.
     inputs, outputs : the model's input and output names; one column each is required.
     min_rows : fewest samples a fit can use.
-    system : the model's name, for messages.
+    system : the model's name, for messages (and checked against the sidecar's).
+    sidecar : read the sidecar (default); False ignores it (jump times are then detected).
+
+    The sidecar is checked, never trusted blindly: its system name, row count and content hash
+    (written by :func:`write_dataset`) must match the record, its jump times must be finite and
+    inside the record; a mismatch is a DataError naming the sidecar and the fix.
 
     Raises
     ------
@@ -230,7 +305,8 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
     header, cols = (_read_npz(path) if path.endswith(".npz") else _read_parquet(path) if path.endswith(".parquet")
                     else read_table(path))
     lines = cols.pop("__lines__")
-    meta = _sidecar(path)
+    meta = _sidecar(path) if sidecar else {}
+    _check_columns(meta, path)
     who = f"the model {system}" if system else "the model"
     tname = next((c for c in TIME_COLUMNS if c in cols), None)
     expected = ["t", *inputs, *outputs]
@@ -274,11 +350,11 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
     ins = {s: cols[s] for s in inputs}
     outs = {s: cols[s] for s in outputs}
     states = {s: cols[s] for s in header if s in declared}
-    side_jumps = meta.get("jump_times") if isinstance(meta.get("jump_times"), dict) else {}
+    side_jumps = _check_sidecar(meta, path, t, inputs, system) if meta else {}
     jumps = {}
     for s in inputs:
         if s in side_jumps:
-            jumps[s] = sorted(float(x) for x in side_jumps[s])
+            jumps[s] = side_jumps[s]
         else:
             jumps[s] = detect_jumps(t, ins[s])
     return DataSet(t, ins, outs, path, meta, jumps, states)
@@ -303,9 +379,12 @@ def csv_text(result, with_states: bool = False) -> str:
     return "\n".join(rows) + "\n"
 
 
-def sidecar(result, with_states: bool = False) -> dict:
+def sidecar(result, with_states: bool = False, text: str | None = None) -> dict:
+    """The sidecar of a simulation result; with the CSV ``text``, also its row count and content hash."""
     names = columns(result, with_states)
     meta = dict(result.meta)
+    if text is not None:
+        meta["record"] = {"rows": int(len(result.t)), "hash": content_hash(text.encode())}
     meta["columns"] = {"time": "t", "inputs": list(result.inputs), "outputs": list(result.outputs),
                        "states": names[1 + len(result.inputs) + len(result.outputs):]}
     return meta
@@ -314,9 +393,9 @@ def sidecar(result, with_states: bool = False) -> dict:
 def write_dataset(result, path: str, with_states: bool = False) -> str:
     """Write ``path`` and ``path + '.json'``; return the CSV text."""
     text = csv_text(result, with_states)
-    side = json.dumps(sidecar(result, with_states), indent=2, sort_keys=True) + "\n"
+    side = json.dumps(sidecar(result, with_states, text), indent=2, sort_keys=True) + "\n"
     try:
-        Path(path).write_text(text)
+        Path(path).write_bytes(text.encode())
         Path(path + ".json").write_text(side)
     except OSError as exc:
         raise DataError(f"cannot write the file ({exc.strerror})", file=path,
@@ -324,4 +403,5 @@ def write_dataset(result, path: str, with_states: bool = False) -> str:
     return text
 
 
-__all__ = ["DataSet", "load_data", "read_table", "write_dataset", "csv_text", "sidecar", "TIME_COLUMNS"]
+__all__ = ["DataSet", "load_data", "read_table", "write_dataset", "csv_text", "sidecar", "content_hash",
+           "TIME_COLUMNS"]
