@@ -18,6 +18,9 @@ class FitConfig:
     arrs : list of ARR names, or None for the default selection (:mod:`~rpinn.learning.select`)
     hidden : hidden layer widths of each network
     segments : one network per segment between input jumps (default) or one network overall
+    max_features : with ``segments``, cut a stretch between jumps into windows so that no network
+        represents more than this many extrema of a signal (:func:`~rpinn.learning.series.windows`;
+        None: no windows); the windows' networks are joined in value and derivatives
     time_only : network input is time only (default); False gives the paper's ``z = [u; t]``
     engine : ``"taylor"`` (default) or ``"autograd"``
     dtype : ``"float64"`` (default) or ``"float32"``
@@ -50,6 +53,7 @@ class FitConfig:
     arrs: list | None = None
     hidden: tuple = DEFAULT_HIDDEN
     segments: bool = True
+    max_features: int | None = 4
     time_only: bool = True
     engine: str = "taylor"
     dtype: str = "float64"
@@ -90,6 +94,8 @@ class FitConfig:
             bad("residual", f"unknown residual form {self.residual!r}", "use sum_of_squares or square_of_sum")
         if self.continuity not in ("structural", "values", "none"):
             bad("continuity", f"unknown continuity {self.continuity!r}", "use structural, values or none")
+        if self.max_features is not None and (not isinstance(self.max_features, int) or self.max_features < 1):
+            bad("max_features", f"max_features = {self.max_features!r}", "use a positive integer or None")
         if self.w_c < 0:
             bad("w_c", f"w_c = {self.w_c} is negative", "use 0 or more")
         if self.arr_scale not in ("balanced", "data", "none"):

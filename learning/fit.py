@@ -85,7 +85,8 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
     if not fitted:
         raise TrainingError("the selected ARRs use no measured output", where="ARR selection",
                             fix="choose ARRs that involve outputs (--arrs)")
-    series = from_data(data, list(dict.fromkeys(fitted + covs)), roles=roles, segment=config.segments)
+    series = from_data(data, list(dict.fromkeys(fitted + covs)), roles=roles, segment=config.segments,
+                       max_features=config.max_features)
     warnings += series.warnings
     lay = Layout(series, dtype=dtype, device=device, jump_margin=config.jump_margin)
     raw = lay.stacked(fitted)
@@ -137,7 +138,8 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
         ly = (wd.unsqueeze(-1) * err * err).sum() / len(fitted)
         return ly, {"loss_y": float(ly.detach())}
 
-    joins = Joins(lay, fitted, _join_counts(bundle, roles, config, K) if not covs else {})
+    joins = Joins(lay, fitted, _join_counts(bundle, roles, config, K) if not covs else {},
+                  smooth=lay.series.smooth_boundary(), smooth_counts={} if covs else {n: K + 1 for n in fitted})
 
     def joint(idx, wd, wc):
         jets, pred0 = jets_at(idx)
@@ -214,7 +216,7 @@ def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay,
     fitted_np = lay.to_numpy(pred)
     cfg = config.to_dict()
     cfg.update({"arrs": [a.name for a in arrs], "arr_scales": dict(zip([a.name for a in arrs], loss_r.scales)),
-                "variable_projection": bool(config.varpro and loss_r.affine), "segments_used": lay.S,
+                "variable_projection": bool(config.varpro and loss_r.affine), "segments_used": lay.S, "windows": list(lay.series.windows),
                 "arr_evaluation": "monomial basis" if loss_r.poly is not None else "closures",
                 "jump_times": list(lay.series.jumps), "warnings": list(warnings), "system": bundle.system,
                 "stopped": trainer.stopped})

@@ -8,6 +8,10 @@ between the end of segment ``s`` and the start of segment ``s+1`` (both
 networks evaluated at the midpoint between the last sample before the jump and
 the first after it) as a loss term, each derivative divided by its RMS size on
 the warm-up fit.
+
+A boundary between two *windows* (a cut inside a smooth stretch of a long record,
+:func:`~rpinn.learning.series.windows`) joins every fitted signal's value and
+derivatives up to the ARRs' order: nothing jumps there.
 """
 from __future__ import annotations
 
@@ -23,11 +27,27 @@ class Joins:
     fitted : list of str
         The network outputs, in order.
     counts : dict
-        Signal -> number of continuous derivatives to match (orders ``0..count-1``).
+        Signal -> number of continuous derivatives to match (orders ``0..count-1``) at an input jump.
+    smooth : list of bool, optional
+        Per boundary, whether it is a window (smooth) boundary; there ``smooth_counts`` apply.
+    smooth_counts : dict, optional
+        Signal -> number of derivatives to match at a window boundary.
     """
 
-    def __init__(self, layout, fitted, counts):
-        self.counts = {n: int(k) for n, k in counts.items() if n in fitted and int(k) > 0}
+    def __init__(self, layout, fitted, counts, smooth=None, smooth_counts=None):
+        nb = layout.S - 1
+        smooth = list(smooth) if smooth is not None else [False] * nb
+        smooth_counts = smooth_counts or {}
+        per = [smooth_counts if sm else counts for sm in smooth]       # per boundary: signal -> count
+        top = {}
+        for c in per:
+            for n, k in c.items():
+                if n in fitted and int(k) > 0:
+                    top[n] = max(top.get(n, 0), int(k))
+        self.counts = top
+        #: (signal, order) -> (boundaries,) bool: where that derivative is matched
+        self.masks = {(n, k): torch.tensor([int(c.get(n, 0)) > k for c in per], device=layout.device)
+                      for n, c_top in top.items() for k in range(c_top)}
         self.index = {n: fitted.index(n) for n in self.counts}
         self.active = bool(self.counts) and layout.S > 1
         self.scales: dict = {}
@@ -56,6 +76,7 @@ class Joins:
         for n, c in self.counts.items():
             j = self.index[n]
             for k in range(c):
-                r = (d[k, :-1, 1, j] - d[k, 1:, 0, j]) / self.scales[(n, k)]
-                total = total + (r * r).mean()
+                m = self.masks[(n, k)]
+                r = (d[k, :-1, 1, j] - d[k, 1:, 0, j])[m] / self.scales[(n, k)]
+                total = total + (r * r).sum() / m.numel()
         return total

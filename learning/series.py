@@ -26,6 +26,14 @@ from rpinn.elimination.arr import DataError
 
 MIN_SEGMENT_POINTS = 16
 
+MAX_FEATURES = 4
+"""Most extrema (of any fitted signal) one network is asked to represent: a record with more, e.g.
+eight periods of a forced oscillator, is cut into *windows* between input jumps (a small tanh
+network of time fits two periods well, not eight: the warm-up then stops at the signal's mean)."""
+
+MIN_WINDOW_POINTS = 4 * MIN_SEGMENT_POINTS
+"""Fewest samples of a window."""
+
 
 @dataclass
 class Series:
@@ -37,18 +45,30 @@ class Series:
     jumps: list[float] = field(default_factory=list)
     path: str | None = None
     warnings: list[str] = field(default_factory=list)
+    #: boundaries inside smooth stretches (:func:`windows`): every signal is smooth across them
+    windows: list[float] = field(default_factory=list)
+
+    @property
+    def boundaries(self) -> list[float]:
+        """Segment boundaries: input jumps and windows, sorted."""
+        return sorted(set(self.jumps) | set(self.windows))
+
+    def smooth_boundary(self) -> list[bool]:
+        """Per boundary: True for a window (smooth), False for a jump."""
+        w = set(self.windows)
+        return [b in w for b in self.boundaries]
 
     @property
     def n(self) -> int:
         return len(self.t)
 
     def segment_ids(self) -> np.ndarray:
-        """Segment index of every sample (a jump at ``tj`` starts a new segment at ``t >= tj``)."""
-        return np.searchsorted(np.asarray(self.jumps, float), self.t, side="right")
+        """Segment index of every sample (a boundary at ``tj`` starts a new segment at ``t >= tj``)."""
+        return np.searchsorted(np.asarray(self.boundaries, float), self.t, side="right")
 
     def segments(self) -> list[np.ndarray]:
         ids = self.segment_ids()
-        return [np.flatnonzero(ids == s) for s in range(len(self.jumps) + 1)]
+        return [np.flatnonzero(ids == s) for s in range(len(self.boundaries) + 1)]
 
 
 def _column(arr: Any, name: str, n: int, path: str | None) -> np.ndarray:
@@ -98,8 +118,74 @@ def _segment_jumps(t, signals, roles, given) -> list[float]:
     return kept
 
 
+def extrema(x: np.ndarray, *, rel: float = 0.05, span: float | None = None) -> list[int]:
+    """Indices of the turning points of ``x`` that reverse by more than ``rel * span`` (``span``:
+    the range of ``x`` unless given, e.g. the whole record's), by a zig-zag filter on bin means
+    of about ``len(x)/400`` samples, robust to noise."""
+    x = np.asarray(x, float)
+    span = (float(np.ptp(x)) if x.size else 0.0) if span is None else float(span)
+    if x.size < 3 or span == 0.0:
+        return []
+    width = max(1, x.size // 400)
+    nb = x.size // width
+    means = x[:nb * width].reshape(nb, width).mean(1)
+    h = rel * span
+    out, direction, ext, k_ext = [], 0, means[0], 0
+    lo = hi = means[0]
+    for k, v in enumerate(means[1:], 1):
+        if direction == 0:                     # the start is a boundary, not a turning point
+            lo, hi = min(lo, v), max(hi, v)
+            if v > lo + h:
+                direction, ext, k_ext = 1, v, k
+            elif v < hi - h:
+                direction, ext, k_ext = -1, v, k
+        elif direction > 0:
+            if v > ext:
+                ext, k_ext = v, k
+            elif v < ext - h:
+                out.append(k_ext * width + width // 2)
+                direction, ext, k_ext = -1, v, k
+        else:
+            if v < ext:
+                ext, k_ext = v, k
+            elif v > ext + h:
+                out.append(k_ext * width + width // 2)
+                direction, ext, k_ext = 1, v, k
+    return out
+
+
+def windows(t: np.ndarray, signals: dict[str, np.ndarray], boundaries: list[float], *,
+            max_features: int = MAX_FEATURES) -> list[float]:
+    """Times at which to cut the stretches between ``boundaries`` so that no piece holds more than
+    ``max_features`` extrema of any signal (pieces of at least :data:`MIN_WINDOW_POINTS` samples).
+
+    The cuts fall midway between consecutive extrema, so a piece starts and ends on a flank.
+    """
+    edges = [0] + [int(np.searchsorted(t, b)) for b in boundaries] + [len(t)]
+    cuts: list[float] = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        if b - a < 2 * MIN_WINDOW_POINTS:
+            continue
+        found = [extrema(x[a:b], span=np.ptp(x)) for x in signals.values()]   # reversals of the record's scale
+        ext = sorted({a + i for e in found for i in e})
+        per = max((len(e) for e in found), default=0)
+        pieces = -(-per // max_features) if per else 1
+        if pieces <= 1:
+            continue
+        pieces = min(pieces, (b - a) // MIN_WINDOW_POINTS)
+        last = a
+        for k in range(1, pieces):
+            i = ext[min(len(ext) - 1, (k * len(ext)) // pieces)]
+            j = ext[max(0, (k * len(ext)) // pieces - 1)]
+            cut = (i + j) // 2
+            if cut - last >= MIN_WINDOW_POINTS and b - cut >= MIN_WINDOW_POINTS:
+                cuts.append(float(t[cut]))
+                last = cut
+    return cuts
+
+
 def from_data(data: Any, names: Iterable[str], *, roles: dict[str, str], segment: bool = True,
-              min_points: int = 10) -> Series:
+              min_points: int = 10, max_features: int | None = MAX_FEATURES) -> Series:
     """Validate ``data`` and keep the signals ``names``.
 
     Raises
@@ -149,4 +235,6 @@ def from_data(data: Any, names: Iterable[str], *, roles: dict[str, str], segment
                                f"(fewer than {MIN_SEGMENT_POINTS}): merged with its neighbour across the "
                                f"jump at t={series.jumps[drop]:g}")
         series.jumps = series.jumps[:drop] + series.jumps[drop + 1:]
+    if segment and max_features:
+        series.windows = windows(t, signals, series.jumps, max_features=max_features)
     return series

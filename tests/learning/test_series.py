@@ -74,3 +74,23 @@ def test_output_segments_are_never_too_short(steps, seed):
     # every kept boundary is a real step of q
     for j in s.jumps:
         assert int(np.argmin(np.abs(t - j))) in steps
+
+
+def test_extrema_and_windows_of_a_long_oscillation():
+    """Eight periods of a noisy sine (a forced Duffing oscillator's output, say) give 16 turning
+    points and four windows of two periods, cut on the flanks; an exponential gives none."""
+    from rpinn.learning.series import MAX_FEATURES, extrema, windows
+    t = np.linspace(0, 40, 4000)
+    x = np.sin(2 * np.pi * 0.2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
+    assert len(extrema(x)) == 16
+    cuts = windows(t, {"y": x}, [])
+    assert len(cuts) == 16 // MAX_FEATURES - 1
+    assert all(abs(np.sin(2 * np.pi * 0.2 * c)) < 0.05 for c in cuts)        # zero crossings: flanks
+    assert windows(t, {"y": np.exp(-t)}, []) == []
+
+
+def test_a_flat_noisy_input_piece_has_no_turning_points_on_the_record_scale():
+    t = np.linspace(0, 1, 2001)
+    u = np.where(t < 0.5, 1.0, 3.0) + 1e-3 * np.random.default_rng(1).standard_normal(t.size)
+    s = from_data(_data(t, {"u": u}, {}), ["u"], roles=ROLES)
+    assert s.jumps == [0.5] and s.windows == []
