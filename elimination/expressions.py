@@ -66,6 +66,22 @@ class Scope:
     functions: bool = False  # sqrt, exp, ... and rational exponents (model equations: polynomialised)
 
 
+#: Deepest parenthesis nesting accepted in an expression (deeper ones are refused with a clear message,
+#: never a RecursionError).
+MAX_NESTING = 100
+
+
+def _no_recursion(parse):
+    """Run ``parse()``; a RecursionError (e.g. thousands of unary minus signs) becomes a ModelError."""
+    def run(text, where, file):
+        try:
+            return parse()
+        except RecursionError:
+            raise ModelError(f"the expression is nested too deeply ({len(text)} characters)", file=file,
+                             where=where, fix="simplify the expression") from None
+    return run
+
+
 class _Parser:
     def __init__(self, text: str, scope: Scope, where: str, file: str | None,
                  suggest: Callable[[str], str]):
@@ -83,6 +99,13 @@ class _Parser:
                 self.fail(f"unexpected character {m.group()!r} at column {m.start() + 1} of {text!r}",
                           "use only names, numbers, + - * / ^ ** ( ) and der(x) or der(x, k)")
             self.tokens.append((kind, m.group(), m.start()))
+        depth = deepest = 0
+        for _kind, value, _col in self.tokens:
+            depth += (value == "(") - (value == ")")
+            deepest = max(deepest, depth)
+        if deepest > MAX_NESTING:
+            self.fail(f"the expression nests {deepest} parentheses deep (at most {MAX_NESTING})",
+                      "simplify the expression (expand it, or name a part as an algebraic variable)")
         self.pos = 0
 
     # -- helpers -------------------------------------------------------
@@ -241,13 +264,15 @@ class _Parser:
 def parse_equation(text: str, scope: Scope, *, where: str, file: str | None = None,
                    suggest: Callable[[str], str] = lambda _n: "") -> tuple[sp.Expr, sp.Expr]:
     """Parse ``lhs = rhs`` into two sympy expressions."""
-    return _Parser(str(text), scope, where, file, suggest).parse_equation()
+    return _no_recursion(lambda: _Parser(str(text), scope, where, file, suggest).parse_equation())(
+        str(text), where, file)
 
 
 def parse_expression(text: str, scope: Scope, *, where: str, file: str | None = None,
                      suggest: Callable[[str], str] = lambda _n: "") -> sp.Expr:
     """Parse a single expression (no ``=``)."""
-    return _Parser(str(text), scope, where, file, suggest).parse_expression()
+    return _no_recursion(lambda: _Parser(str(text), scope, where, file, suggest).parse_expression())(
+        str(text), where, file)
 
 
 def clear_denominators(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:

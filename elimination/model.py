@@ -27,7 +27,25 @@ _RESERVED = {"der", "t"}
 
 
 class _Loader(yaml.SafeLoader):
-    """YAML 1.2-style booleans: only true/false are booleans (``on``, ``no``, ``y`` stay names)."""
+    """YAML 1.2-style booleans: only true/false are booleans (``on``, ``no``, ``y`` stay names); a key
+    given twice in one mapping is an error (naming both lines), never "the last one wins"."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, int] = {}
+            for key_node, _value in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    first = seen.get(key)
+                except TypeError:  # unhashable: the base class says so
+                    continue
+                if first is not None:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"duplicate key {key!r} (first given on line {first + 1})", key_node.start_mark)
+                seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
 
 
 _Loader.yaml_implicit_resolvers = {
@@ -307,9 +325,16 @@ def load_model(source: str | Path | dict, *, path: str | None = None) -> Model:
             mark = getattr(exc, "problem_mark", None)
             where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
             problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            if problem.startswith("duplicate key"):
+                _fail(path, where, problem, "give every key once: remove or rename one of them")
             _fail(path, where, f"YAML syntax error: {problem}", "fix the YAML syntax at that position "
                   "(indentation, a missing ':' or an unclosed bracket)")
-    return _build(raw, path)
+        except RecursionError:
+            _fail(path, None, "the YAML is nested too deeply", "a model file needs only a few levels of nesting")
+    try:
+        return _build(raw, path)
+    except RecursionError:
+        _fail(path, None, "the model is nested too deeply to process", "simplify its expressions")
 
 
 def _build(raw: Any, path: str | None) -> Model:
@@ -390,9 +415,16 @@ def _build(raw: Any, path: str | None) -> Model:
         where = f"equation {ename}"
         lhs, rhs = parse_equation(str(text), scope, where=where, file=path, suggest=suggest)
         _check_no_outputs(lhs - rhs, outputs, path, where)
+        _check_divisors(lhs - rhs, constants, path, where, text)
         num, den = clear_denominators(lhs - rhs)
         if num == 0:
             _fail(path, where, f"{text!r} is identically true", "remove it or fix the equation")
+        if not num.free_symbols - {constant(k) for k in constants}:
+            value = num.subs({constant(k): sp.Rational(str(v)) for k, v in constants.items()})
+            if value == 0:
+                _fail(path, where, f"{text!r} is identically true (it has no unknown)", "remove it")
+            _fail(path, where, f"{text!r} is false: it has no unknown and its sides differ",
+                  "fix the equation (or the constants' values)")
         kind = DYNAMIC if any(k > 0 for n, k in jets_in(num, state_set).items()) else ALGEBRAIC
         equations.append(Equation(ename, str(text), kind, lhs, rhs, num, den))
 
@@ -403,6 +435,7 @@ def _build(raw: Any, path: str | None) -> Model:
         if yname in {e.name for e in equations}:
             _fail(path, where, f"output {yname!r} has the name of an equation", "rename one of them")
         rhs = parse_expression(text, out_scope, where=where, file=path, suggest=suggest)
+        _check_divisors(rhs, constants, path, where, text)
         num, den = clear_denominators(jet(yname) - rhs)
         equations.append(Equation(yname, f"{yname} = {text}", OUTPUT, jet(yname), rhs, num, den))
 
@@ -445,6 +478,21 @@ def _build(raw: Any, path: str | None) -> Model:
                   simulation=sim, path=path)
     from .polynomial_twin import needs_twin, polynomialize  # sqrt, exp, sin, ...: the polynomial twin
     return polynomialize(model) if needs_twin(model) else model
+
+
+def _check_divisors(expr: sp.Expr, constants: dict[str, float], path: str | None, where: str, text: Any) -> None:
+    """A division by zero (a literal 0, or a constant whose value makes a divisor zero) is an error:
+    clearing the denominator would silently turn the equation into another one."""
+    if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+        _fail(path, where, f"{text!r} divides by zero", "fix the divisor")
+    values = {constant(k): sp.Rational(str(v)) for k, v in constants.items()}
+    for node in sp.preorder_traversal(expr):
+        if isinstance(node, sp.Pow) and node.exp.is_negative:
+            base = node.base
+            if base.free_symbols and base.free_symbols <= set(values) and sp.simplify(base.subs(values)) == 0:
+                names = ", ".join(sorted(str(s) for s in base.free_symbols))
+                _fail(path, where, f"{text!r} divides by {base}, which is zero with the constants' values "
+                      f"({names})", "fix the divisor or the constants' values")
 
 
 def jets_split_name(symbol: sp.Symbol) -> str:

@@ -18,22 +18,27 @@ def bundled() -> dict[str, Path]:
 
 
 def resolve(system: str | Path) -> Path:
-    """A path to a model file, or the name of a bundled system."""
+    """A path to a model file, or the name of a bundled system.
+
+    Bundled models are found by their bare name only (``friction``, or ``friction.yaml``); anything
+    that names a folder (``./friction.yaml``, ``models/friction.yaml``) is a path, and a path that
+    does not exist is an error -- never silently the bundled model of the same name. (The source
+    tree's own ``systems/NAME.yaml`` is the bundled file itself.)
+    """
     p = Path(system)
     if p.exists():
         return p
     names = bundled()
-    key = str(system)
-    if key.endswith(".yaml"):
-        key = Path(key).name[:-5]
-        if str(system).startswith("systems/") and key in names:
-            return names[key]
-        if p.parent != Path(".") :
-            raise ModelError("file not found", file=str(system), fix="check the path, or run `rpinn systems` "
-                             "for the bundled models")
+    text = str(system)
+    key = text[:-5] if text.endswith(".yaml") else text
+    if text.startswith("systems/") and key[len("systems/"):] in names:
+        return names[key[len("systems/"):]]
+    if "/" in text or "\\" in text or text.startswith("."):
+        raise ModelError("file not found", file=text, fix="check the path, or give a bundled model by its bare "
+                         "name (run `rpinn systems` for the list)")
     if key in names:
         return names[key]
-    raise ModelError("no such file or bundled system", file=str(system),
+    raise ModelError("no such file or bundled system", file=text,
                      fix=f"give a path to a YAML model or one of: {', '.join(names)}")
 
 
