@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import click
 
+from rpinn.cli.options import POSITIVE
+
 from rpinn.elimination.methods import REGISTRY
 
 
@@ -17,7 +19,7 @@ from rpinn.elimination.methods import REGISTRY
               help="text: readable report; latex: align* blocks; json: the ARR bundle (docs/arr-format.md).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), default=None,
               help="Write to this file instead of stdout.")
-@click.option("--budget-seconds", type=click.FloatRange(min=0, min_open=True), default=60.0, show_default=True,
+@click.option("--budget-seconds", type=POSITIVE, default=60.0, show_default=True,
               help="Time budget per MSO.")
 @click.option("--check", is_flag=True, help="Verify every ARR numerically on random model trajectories.")
 def derive(system, method, msos, whole_model, fmt, output, budget_seconds, check):

@@ -15,6 +15,38 @@ from rpinn.elimination.arr import DataError, FormatError
 system_argument = click.argument("system")
 
 
+class Number(click.ParamType):
+    """A float option that must be finite (``inf`` only where ``allow_inf``) and within a range:
+    ``nan``, ``-5`` for a duration, ... are refused with click's one-line usage error."""
+
+    name = "float"
+
+    def __init__(self, min: float | None = None, *, min_open: bool = False, max: float | None = None,
+                 allow_inf: bool = False):
+        self.min, self.min_open, self.max, self.allow_inf = min, min_open, max, allow_inf
+
+    def convert(self, value, param, ctx):
+        import math
+        if isinstance(value, float):
+            x = value
+        else:
+            try:
+                x = float(value)
+            except (TypeError, ValueError):
+                self.fail(f"{value!r} is not a number", param, ctx)
+        if math.isnan(x) or (math.isinf(x) and not self.allow_inf):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        if self.min is not None and (x < self.min or (self.min_open and x == self.min)):
+            self.fail(f"{x:g} must be {'>' if self.min_open else '>='} {self.min:g}", param, ctx)
+        if self.max is not None and x > self.max:
+            self.fail(f"{x:g} must be <= {self.max:g}", param, ctx)
+        return x
+
+
+#: A positive duration (seconds, a time budget, ...).
+POSITIVE = Number(0, min_open=True)
+
+
 def apply(options):
     """A decorator applying a list of click decorators in the order listed (first = first in --help)."""
     def decorate(fn):
@@ -145,8 +177,8 @@ def fdi_options(fn):
                           "shortest hold between input jumps)."),
         click.option("--degree", type=int, default=None,
                      help="Savitzky-Golay polynomial degree (default: highest order needed, at least 2)."),
-        click.option("--quantile", type=float, default=None, help="Threshold quantile of |residual statistic| on fault-free data (0.999)."),
-        click.option("--margin", type=float, default=None, help="Threshold margin factor (2)."),
+        click.option("--quantile", type=Number(0.5, max=1.0), default=None, help="Threshold quantile of |residual statistic| on fault-free data (0.999)."),
+        click.option("--margin", type=Number(1.0), default=None, help="Threshold margin factor (2)."),
         click.option("--persistence", type=int, default=None, help="Samples in a row above threshold to alarm (1)."),
     ])(fn)
 
@@ -169,20 +201,21 @@ calibrate_option = click.option("--calibrate", "nominal_path", type=click.Path(d
 # -- learn -------------------------------------------------------------------------------------
 
 #: FitConfig fields that `learn` sets from options of the same name (unset ones left to the configuration).
-FIT_FIELDS = ("method", "arrs", "epochs", "device", "engine", "dtype", "threads", "max_seconds", "continuity")
+FIT_FIELDS = ("method", "arrs", "epochs", "lr", "device", "engine", "dtype", "threads", "max_seconds", "continuity")
 
 fit_options = apply([
     click.option("--method", type=click.Choice(["rpinn", "state-pinn"]), default="rpinn", show_default=True,
                  help="rpinn: fit the ARRs (states eliminated); state-pinn: the classic PINN baseline with a network for every state."),
     click.option("--arrs", default=None, help="Comma-separated ARR names (default: automatic selection)."),
     click.option("--epochs", type=int, default=None, help="Adam epochs of the joint stage."),
+    click.option("--lr", type=POSITIVE, default=None, help="Adam learning rate (default from the configuration)."),
     click.option("--device", default="cpu", show_default=True, help="cpu or cuda."),
     click.option("--paper", is_flag=True, help="The seed paper's configuration as printed."),
     click.option("--engine", type=click.Choice(["taylor", "autograd"]), default=None, help="Derivative engine."),
     click.option("--dtype", type=click.Choice(["float32", "float64"]), default=None,
                  help="Floating-point precision of the networks and residuals (default from the configuration)."),
     click.option("--threads", type=int, default=None, help="torch intra-op threads (default 1)."),
-    click.option("--max-seconds", type=float, default=None, help="Training time budget."),
+    click.option("--max-seconds", type=POSITIVE, default=None, help="Training time budget."),
     click.option("--continuity", type=click.Choice(["none", "values", "structural"]), default=None,
                  help="Join neighbouring segments where the signals are continuous (default none; state-pinn "
                       "joins its states for values or structural; docs/learning.md)."),
@@ -198,11 +231,22 @@ def fit_config(*, config_path, paper, seed, **options):
     from rpinn.learning import FitConfig
     from rpinn.learning import paper as paper_config
     base = paper_config() if paper else FitConfig()
-    config = FitConfig.from_file(config_path, base=base) if config_path else base
+    try:
+        config = FitConfig.from_file(config_path, base=base) if config_path else base
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise FormatError(f"cannot read the configuration ({exc})", file=config_path,
+                          fix="write a JSON object of FitConfig fields with values of their types "
+                              "(docs/learning.md)") from None
     arrs = options.get("arrs")
     options["arrs"] = [a.strip() for a in arrs.split(",") if a.strip()] if arrs else None
     given = {k: options[k] for k in FIT_FIELDS if options.get(k) is not None}
-    return replace(config, seed=seed, **given).validate()
+    try:
+        return replace(config, seed=seed, **given).validate()
+    except (TypeError, ValueError) as exc:
+        if not config_path:
+            raise
+        raise FormatError(f"a value of the configuration has the wrong type ({exc})", file=config_path,
+                          fix="give numbers for the numeric fields, e.g. \"epochs\": 2000 (docs/learning.md)") from None
 
 
 # -- fleets (several records: a glob or a folder as --data) ----------------------------------------

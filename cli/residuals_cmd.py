@@ -16,7 +16,7 @@ from rpinn.elimination.arr.fleet import is_many
               help="Record to diagnose (CSV/.npz/.parquet); a glob or a folder: a fleet, one row per record.")
 @O.calibrate_option
 @O.no_sidecar_option
-@click.option("--fault-free-until", type=float, default=None,
+@click.option("--fault-free-until", type=O.Number(), default=None,
               help="Calibrate on the data up to this time instead (declared fault-free).")
 @O.fdi_options
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True,

@@ -5,17 +5,19 @@ import sys
 
 import click
 
+from rpinn.cli.options import Number, POSITIVE
+
 
 @click.command()
 @click.argument("system")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
               help="CSV file to write (and FILE.json beside it); default: CSV to stdout, no sidecar.")
 @click.option("--seed", type=click.IntRange(min=0), default=None, help="Random seed (inputs and noise).")
-@click.option("--t-end", type=float, default=None, help="Record length in seconds (samples t = 0 .. t_end - dt).")
-@click.option("--dt", type=float, default=None, help="Step and sampling interval in seconds.")
+@click.option("--t-end", type=POSITIVE, default=None, help="Record length in seconds (samples t = 0 .. t_end - dt).")
+@click.option("--dt", type=POSITIVE, default=None, help="Step and sampling interval in seconds.")
 @click.option("--solver", type=click.Choice(["rk4", "scipy"]), default=None,
               help="Fixed-step RK4 (the paper's) or scipy's adaptive solve_ivp.")
-@click.option("--snr-db", type=float, default=None,
+@click.option("--snr-db", type=Number(allow_inf=True), default=None,
               help="Signal-to-noise ratio in dB on every measured output and input (inf: no noise).")
 @click.option("--with-states", is_flag=True, help="Also write the clean states and algebraic variables.")
 @click.option("--fault", "faults", multiple=True, metavar="NAME=SIZE@TIME",

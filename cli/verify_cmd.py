@@ -5,6 +5,8 @@ import sys
 
 import click
 
+from rpinn.cli.options import POSITIVE
+
 
 def _fmt(x: float) -> str:
     return f"{x:.10g}"
@@ -15,7 +17,7 @@ def _fmt(x: float) -> str:
 @click.option("--arr", "relation", required=True,
               help="The relation, in the model's expression syntax: y1, der(y1), der(y1, 2), parameters "
                    "and constants by name; 'a = b' means a - b = 0.")
-@click.option("--budget-seconds", type=float, default=60.0, show_default=True,
+@click.option("--budget-seconds", type=POSITIVE, default=60.0, show_default=True,
               help="Time budget of the characteristic set of the whole model.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the numeric sample points.")
 @click.option("--points", type=click.IntRange(1, 50), default=3, show_default=True,

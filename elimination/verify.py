@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from .arr import EliminationError, ModelError
-from .budget import Budget
+from .budget import Budget, budget_exceeded
 from .jets import constant, jet, jets_in
 from .methods.base import EliminationProblem
 from .model import Model
@@ -107,6 +107,12 @@ def verify(model: Model, text: str | sp.Expr, *, budget: Budget = Budget(), seed
     expr = parse(model, text) if isinstance(text, str) else sp.expand(text)
     known = frozenset(model.known_signals)
     orders = jets_in(expr, known)
+    top = max(orders.values(), default=0)
+    if top > budget.max_order:  # the whole model would be prolonged past the order budget (memory blows up)
+        worst = max(orders, key=orders.get)
+        raise budget_exceeded("order", budget.max_order, where=f"verify on {model.name}", found=top,
+                              detail=f": the relation needs der({worst}, {top})",
+                              fix=f"write a relation of order at most {budget.max_order}")
     problem = EliminationProblem(model, "whole model", tuple(e.name for e in model.equations), None)
     cs = Ritt().characteristic_set(problem, budget, min_order=max(orders.values(), default=0) + 1,
                                    every_signal=True)

@@ -316,7 +316,7 @@ def residual_scale(partials, sigmas, covariances):
     for name in sorted({j[0] for j in partials}):
         ks = sorted(k for (n, k) in partials if n == name)
         cov = covariances[name]
-        var = sigmas[name] ** 2
+        var = np.float64(sigmas[name]) ** 2
         for a in ks:
             for b in ks:
                 s2 = s2 + var * partials[(name, a)] * partials[(name, b)] * cov[..., a, b]

@@ -124,6 +124,11 @@ def _columns(data: Any) -> tuple[np.ndarray, dict[str, np.ndarray], list[float] 
             getattr(data, "path", None))
 
 
+#: Largest signal magnitude accepted (polynomial ARRs of degree ~5 in the signals and their derivatives
+#: overflow double precision well before 1e308).
+MAX_MAGNITUDE = 1e30
+
+
 class ResidualGenerator:
     """Evaluate the ARRs of a bundle on data.
 
@@ -231,6 +236,11 @@ class ResidualGenerator:
             if len(bad):
                 raise DataError(f"column {name!r} has a non-finite value at row {int(bad[0]) + 1}", file=path,
                                 where=f"column {name}", fix="remove or interpolate NaN/inf samples")
+            peak = float(np.max(np.abs(x))) if len(x) else 0.0
+            if peak > MAX_MAGNITUDE:
+                raise DataError(f"column {name!r} has values of magnitude {peak:.3g}: the ARR polynomials and "
+                                "their derivatives overflow double precision", file=path, where=f"column {name}",
+                                fix=f"give the data in units where they stay below {MAX_MAGNITUDE:g}")
             cols[name] = x
         return t, cols, jumps, path
 

@@ -59,6 +59,9 @@ def parse_fault(text: str) -> FaultInjection:
                               where="--fault", fix=fix) from None
     if not (math.isfinite(size) and math.isfinite(time)):
         raise SimulationError(f"fault {raw!r} has a non-finite size or time", where="--fault", fix=fix)
+    if time < 0:
+        raise SimulationError(f"fault {raw!r} starts at t = {time:g}, before the record (t >= 0)", where="--fault",
+                              fix=fix)
     return FaultInjection(name, size, time)
 
 

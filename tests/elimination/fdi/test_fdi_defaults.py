@@ -10,7 +10,12 @@ from rpinn.elimination.fdi import ResidualGenerator, diagnose, kernels as K
 from rpinn.elimination.fdi.differentiators import SavitzkyGolay
 from rpinn.elimination.fdi.thresholds import MIN_THRESHOLD
 
-from conftest import as_columns
+
+
+def as_columns(sim) -> dict:
+    """A SimulationResult as the mapping ResidualGenerator.evaluate accepts."""
+    return {"t": sim.t, "jump_times": sorted(x for v in sim.jump_times.values() for x in v),
+            **sim.inputs, **sim.outputs}
 
 
 @pytest.fixture(scope="module")
