@@ -9,12 +9,14 @@ import click
 
 from rpinn.cli import options as O
 from rpinn.elimination.arr import TrainingError
+from rpinn.elimination.arr.fleet import is_many
 
 
 @click.command("learn")
 @O.system_argument
-@click.option("--data", "data_path", type=click.Path(dir_okay=False), default=None,
-              help="CSV/NPZ data set (default: simulate the model's default data set).")
+@click.option("--data", "data_path", default=None,
+              help="CSV/NPZ/Parquet data set (default: simulate the model's default data set); a glob or a "
+                   "folder: a fleet, one row of estimates per record (-o TABLE, --results DIR).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the network and the simulation.")
 @O.output_option("Write result.json here.")
 @click.option("--plots", type=click.Path(file_okay=False), default=None, help="Write PNG figures to this folder.")
@@ -22,7 +24,10 @@ from rpinn.elimination.arr import TrainingError
               help="After the R-PINN, refine by output-error least squares on the model's simulator "
                    "(parameters and initial state; needs the model, not a bundle). result.json keeps both.")
 @O.fit_options
-def learn(system, data_path, seed, output, plots, refine, **fit_opts):
+@click.option("--results", "results_dir", type=click.Path(file_okay=False), default=None,
+              help="Fleet: write <record>.result.json for every record into this folder.")
+@O.fleet_options
+def learn(system, data_path, seed, output, plots, refine, results_dir, scheduler, workers, **fit_opts):
     """Learn the unknown parameters of SYSTEM from measured inputs and outputs.
 
     SYSTEM is a YAML model, a bundled name, or an ARR bundle (.json, from
@@ -34,6 +39,10 @@ def learn(system, data_path, seed, output, plots, refine, **fit_opts):
     from rpinn.learning.progress import ProgressBar
 
     config = O.fit_config(seed=seed, **fit_opts)
+    if data_path and is_many(data_path):
+        from rpinn.learning.fleet import fit_fleet
+        return O.write_rows(fit_fleet(O.load_source(system), data_path, config, seed=seed, refine=refine,
+                                      results_dir=results_dir, scheduler=scheduler, workers=workers), output)
     bar = ProgressBar(config.warmup_epochs + config.epochs)
     try:
         result = fit_model(O.load_source(system), data_path, config, seed=seed, progress=bar, refine=refine)

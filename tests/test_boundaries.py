@@ -43,11 +43,33 @@ def test_static_imports(folder, forbidden):
     assert not offenders, offenders
 
 
+#: Third-party packages a contract module may import *inside a function* (never at module level):
+#: Parquet in the data-set reader, and the Dask scheduler and Parquet tables of the fleet helpers.
+CONTRACT_LAZY = {"dataset.py": {"pyarrow"}, "fleet.py": {"pyarrow", "distributed"}}
+
+
+def module_level_roots(path: Path) -> set[str]:
+    """Roots imported outside any function body."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    roots, stack = set(), list(tree.body)
+    while stack:
+        node = stack.pop()
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+            continue
+        if isinstance(node, ast.Import):
+            roots.update(a.name.split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            roots.add(node.module.split(".")[0])
+        stack.extend(ast.iter_child_nodes(node))
+    return roots
+
+
 def test_contract_is_stdlib_and_numpy_only():
     allowed = set(sys.stdlib_module_names) | {"numpy", "__future__"}
     offenders = []
     for path in sorted((ROOT / "elimination" / "arr").rglob("*.py")):
-        bad = imported_roots(path) - allowed
+        bad = module_level_roots(path) - allowed
+        bad |= imported_roots(path) - allowed - CONTRACT_LAZY.get(path.name, set())
         if bad:
             offenders.append(f"{path.relative_to(ROOT)} imports {sorted(bad)}")
     assert not offenders, offenders
@@ -101,6 +123,9 @@ def modules_after_import(module: str) -> set[str]:
     ("rpinn.elimination.arr", "sympy"),
     ("rpinn.elimination.arr", "torch"),
     ("rpinn.elimination.arr", "networkx"),
+    ("rpinn.elimination.arr", "pyarrow"),
+    ("rpinn.elimination.arr", "distributed"),
+    ("rpinn.elimination.fdi", "distributed"),
     ("rpinn.elimination.fdi", "sympy"),
     ("rpinn.elimination.fdi", "torch"),
     ("rpinn.elimination.model", "torch"),

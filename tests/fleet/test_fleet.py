@@ -1,0 +1,145 @@
+"""Fleets on a real Dask LocalCluster (two in-process workers): rows equal to the single-record path,
+a failing record isolated in its row, chunked evaluation equal to the whole, Parquet and CSV globs."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from rpinn.elimination.arr import fleet as F
+
+distributed = pytest.importorskip("distributed")
+pa = pytest.importorskip("pyarrow")
+import pyarrow.parquet as pq  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def model():
+    from rpinn.systems import load
+    return load("friction")
+
+
+@pytest.fixture(scope="module")
+def generator(model):
+    from rpinn.elimination.fdi import ResidualGenerator
+    return ResidualGenerator(model.derive())
+
+
+@pytest.fixture(scope="module")
+def fleet_dir(tmp_path_factory, model):
+    from rpinn.elimination import simulation as sim
+    d = tmp_path_factory.mktemp("fleet")
+    for i in range(3):
+        faults = [sim.parse_fault("f1=2.0@0.5")] if i == 2 else []
+        res = sim.simulate(model, seed=i + 1, snr_db=50.0, t_end=0.6, faults=faults)
+        res.to_csv(str(d / f"r{i}.csv"))
+        data = model.load_data(str(d / f"r{i}.csv"))
+        cols = {"t": data.t, **data.inputs, **data.outputs}
+        pq.write_table(pa.table(cols), str(d / f"r{i}.parquet"), row_group_size=1000)
+        (d / f"r{i}.parquet.json").write_text(json.dumps({"jump_times": data.jump_times}))
+    (d / "broken.csv").write_text("t,U\n0,1\n1,2\n")
+    return d
+
+
+@pytest.fixture(scope="module")
+def client():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as c:
+        with distributed.Client(c) as cl:
+            yield cl
+
+
+def test_record_paths(fleet_dir):
+    assert [p.rsplit("/", 1)[1] for p in F.record_paths(str(fleet_dir / "*.parquet"))] == \
+        ["r0.parquet", "r1.parquet", "r2.parquet"]
+    assert len(F.record_paths(str(fleet_dir))) == 7  # the folder: csv + parquet, sidecars left out
+    assert F.is_many(str(fleet_dir)) and F.is_many("x/*.csv") and not F.is_many(str(fleet_dir / "r0.csv"))
+    with pytest.raises(F.DataError, match="no record matches"):
+        F.record_paths(str(fleet_dir / "*.npz"))
+
+
+def test_parquet_loads_like_csv(fleet_dir, model):
+    a, b = model.load_data(str(fleet_dir / "r1.csv")), model.load_data(str(fleet_dir / "r1.parquet"))
+    assert np.array_equal(a.t, b.t) and all(np.array_equal(a.outputs[k], b.outputs[k]) for k in a.outputs)
+    assert a.jump_times == b.jump_times
+
+
+@pytest.mark.parametrize("pattern", ["*.csv", "*.parquet"])
+def test_rows_equal_single_record_path_and_failure_isolated(fleet_dir, generator, client, pattern):
+    from rpinn.elimination.fdi import calibrate_generator, diagnose
+    from rpinn.elimination.fdi.fleet import diagnose_fleet, load_record, report_row
+    nominal = str(fleet_dir / "r0.csv")
+    rows = diagnose_fleet(generator, str(fleet_dir / pattern), nominal, client=client, progress=False)
+    cal = calibrate_generator(generator, nominal=load_record(generator, nominal))
+    by = {r["record"]: r for r in rows}
+    for name in ("r0", "r1", "r2"):
+        single = report_row(diagnose(generator, load_record(generator, str(fleet_dir / f"{name}{pattern[1:]}")), cal))
+        assert by[name]["status"] == "ok"
+        assert {k: by[name][k] for k in single} == single
+    assert "f1" in by["r2"]["diagnosis"]
+    if pattern == "*.csv":
+        assert by["broken"]["status"] == "error" and "missing column" in by["broken"]["error"]
+
+
+def test_chunked_equals_whole(fleet_dir, generator, model):
+    from rpinn.elimination.fdi.chunked import evaluate_chunked
+    data = model.load_data(str(fleet_dir / "r2.csv"))
+    whole, parts = generator.evaluate(data), evaluate_chunked(generator, data, parts=10)
+    assert parts.noise == whole.noise and parts.jump_times == whole.jump_times
+    assert parts.differentiator == whole.differentiator
+    for k in whole.names:
+        assert np.array_equal(parts.valid[k], whole.valid[k])
+        scale = np.abs(whole.values[k]).max()
+        np.testing.assert_allclose(parts.values[k], whole.values[k], rtol=0, atol=1e-11 * scale)
+        np.testing.assert_allclose(parts.scale[k], np.broadcast_to(whole.scale[k], whole.t.shape), rtol=1e-10)
+        np.testing.assert_allclose(parts.statistic(k), whole.statistic(k), rtol=1e-9, atol=1e-9)
+
+
+def test_out_of_core_diagnosis_equals_in_memory(fleet_dir, generator, model):
+    from rpinn.elimination.fdi import calibrate_generator, diagnose
+    from rpinn.elimination.fdi.chunked import ChunkSource, diagnose_chunked
+    from rpinn.elimination.fdi.fleet import report_row
+    cal = calibrate_generator(generator, nominal=model.load_data(str(fleet_dir / "r0.csv")))
+    path = str(fleet_dir / "r2.parquet")
+    src = ChunkSource.parquet(path, sorted(generator.orders), chunk=700)
+    a = report_row(diagnose_chunked(generator, src, cal))
+    b = report_row(diagnose(generator, model.load_data(path), cal))
+    assert a["diagnosis"] == b["diagnosis"] and a["alarmed"] == b["alarmed"]
+    for k, v in b.items():
+        if isinstance(v, float):
+            assert a[k] == pytest.approx(v, rel=1e-9), k
+        else:
+            assert a[k] == v, k
+
+
+def test_exact_order_statistics(tmp_path):
+    from rpinn.elimination.fdi.chunked import Spill, median
+    x = np.random.default_rng(0).standard_normal(10_001) ** 3
+    s = Spill(str(tmp_path), "x")
+    for part in np.array_split(x, 7):
+        s.append(part)
+    assert median(s.close()) == np.median(x)
+
+
+def test_fit_fleet(fleet_dir, model, client, tmp_path):
+    from dataclasses import replace
+
+    from rpinn.learning import FitConfig
+    from rpinn.learning.fleet import fit_fleet
+    cfg = replace(FitConfig(), hidden=(8, 8), warmup_epochs=5, warmup_lbfgs=5, epochs=3, lbfgs_iters=5,
+                  batch_size=64, max_seconds=5.0)
+    rows = fit_fleet(model, [str(fleet_dir / "r0.csv"), str(fleet_dir / "broken.csv")], cfg, refine="none",
+                     client=client, results_dir=str(tmp_path), progress=False)
+    ok, bad = rows
+    assert ok["status"] == "ok" and "alpha.estimate" in ok and "alpha.std_error" in ok and "alpha.identifiable" in ok
+    assert (tmp_path / "r0.result.json").exists()
+    assert bad["status"] == "error" and "missing column" in bad["error"]
+
+
+def test_tables_round_trip(tmp_path):
+    rows = [{"record": "a", "x": 1.5, "d": ["f1", "f2"]}, {"record": "b", "x": float("nan"), "err": "boom"}]
+    F.write_table(rows, tmp_path / "t.parquet")
+    back = F.read_table_rows(tmp_path / "t.parquet")
+    assert back[0]["d"] == "f1;f2" and back[1]["x"] is None and back[1]["err"] == "boom"
+    F.write_table(rows, tmp_path / "t.csv")
+    assert F.read_table_rows(tmp_path / "t.csv")[1]["err"] == "boom"
