@@ -317,6 +317,8 @@ def load_model(source: str | Path | dict, *, path: str | None = None) -> Model:
                 _fail(path, None, "file not found", "check the path, or run `rpinn systems` for bundled models")
             except OSError as exc:
                 _fail(path, None, f"cannot read the file ({exc.strerror})", "check the path and permissions")
+            except (ValueError, UnicodeDecodeError) as exc:  # a NUL in the path, a binary file
+                _fail(path, None, f"cannot read the file ({exc})", "give the path of a YAML text file")
         else:
             text = str(source)
         try:
@@ -331,6 +333,9 @@ def load_model(source: str | Path | dict, *, path: str | None = None) -> Model:
                   "(indentation, a missing ':' or an unclosed bracket)")
         except RecursionError:
             _fail(path, None, "the YAML is nested too deeply", "a model file needs only a few levels of nesting")
+        except Exception as exc:  # noqa: BLE001 - PyYAML's constructors raise plain ValueError/IndexError (``!!int``)
+            _fail(path, None, f"cannot read the YAML ({type(exc).__name__}: {str(exc)[:120]})",
+                  "remove explicit tags (!!int, !!float, ...) and write plain values")
     try:
         return _build(raw, path)
     except RecursionError:
