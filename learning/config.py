@@ -18,6 +18,8 @@ class FitConfig:
     arrs : list of ARR names, or None for the default selection (:mod:`~rpinn.learning.select`)
     hidden : hidden layer widths of each network
     segments : one network per segment between input jumps (default) or one network overall
+    jump_conditions : add every ARR integrated across every input jump to its least squares (what
+        the jumps tell, e.g. ``b`` in ``b u'``; :mod:`~rpinn.learning.jump_conditions`)
     max_features : with ``segments``, cut a stretch between jumps into windows so that no network
         represents more than this many extrema of a signal (:func:`~rpinn.learning.series.windows`;
         None: no windows); the windows' networks are joined in value and derivatives
@@ -54,6 +56,7 @@ class FitConfig:
     hidden: tuple = DEFAULT_HIDDEN
     segments: bool = True
     max_features: int | None = 4
+    jump_conditions: bool = True
     time_only: bool = True
     engine: str = "taylor"
     dtype: str = "float64"

@@ -28,6 +28,7 @@ from .config import FitConfig
 from .context import generator, torch_context
 from .derivatives import get_engine
 from .joins import Joins
+from .jump_conditions import JumpConditions
 from .layout import Layout
 from .loss import ArrLoss
 from .network import SignalSurrogate
@@ -141,13 +142,19 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
     joins = Joins(lay, fitted, _join_counts(bundle, roles, config, K) if not covs else {},
                   smooth=lay.series.smooth_boundary(), smooth_counts={} if covs else {n: K + 1 for n in fitted})
 
+    jc = _jump_conditions(bundle, config, lay, fitted, covs, loss_r, roles)
+
+    def jumps_now():
+        return (jc.forms(net, engine), jc.weights(lay.t)) if jc is not None else None
+
     def joint(idx, wd, wc):
         jets, pred0 = jets_at(idx)
         ly = data_loss(pred0, idx, wd)
         forms = loss_r.forms(jets)                                      # shared by the solve and the loss
+        jumps = jumps_now()
         if use_varpro:
-            pars.values = loss_r.solve(jets, wc, forms)
-        lr_ = loss_r.loss(jets, pars.current(), wc, forms)
+            pars.values = loss_r.solve(jets, wc, forms, jumps)
+        lr_ = loss_r.loss(jets, pars.current(), wc, forms, jumps)
         loss = config.w_y * ly + config.w_r * lr_
         parts = {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
         lc = joins.loss(net, engine)
@@ -175,9 +182,9 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
                               {n: torch.as_tensor(loss_r.guess[n], dtype=dtype, device=device) for n in names})
         reduced = None
         if use_varpro:
-            pars.values = loss_r.solve(jets, full[2])
+            pars.values = loss_r.solve(jets, full[2], jumps=jumps_now())
         elif config.varpro:     # not affine (or normalised): the reduced solve gives a data-driven start
-            reduced = loss_r.reduce(jets, full[2], pars.report())
+            reduced = loss_r.reduce(jets, full[2], pars.report(), jumps=jumps_now())
             if reduced is not None:
                 pars.assign(reduced)
         if config.arr_scale == "balanced" and (use_varpro or reduced is not None):   # else "data"
@@ -191,13 +198,27 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
         trainer.lbfgs("joint L-BFGS", lambda: joint(*full), config.lbfgs_iters, config.tol, config.patience)
         if use_varpro:
             jets, _ = jets_at(full[0])
-            pars.values = loss_r.solve(jets, full[2])
+            pars.values = loss_r.solve(jets, full[2], jumps=jumps_now())
     except TrainingError as exc:
         exc.result = _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted,
                              covs, cov_all, arrs, loss_r)
         raise
     return _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
                    arrs, loss_r)
+
+
+def _jump_conditions(bundle, config, lay, fitted, covs, loss_r, roles):
+    """The jump conditions of the selected ARRs (:mod:`.jump_conditions`), or None when off or not
+    possible: no input jump, the paper's network inputs, no monomial basis, the paper's summed
+    residual, or no structural continuity counts in the bundle (without them an impulse cannot be told)."""
+    if not config.jump_conditions or covs or loss_r.poly is None or config.residual == "square_of_sum":
+        return None
+    counts = (bundle.model or {}).get("continuity")
+    if not counts or not lay.series.jumps:
+        return None
+    counts = {**{n: 0 for n in fitted if roles.get(n) == "input"}, **counts}
+    jc = JumpConditions(lay, fitted, loss_r.poly, counts)
+    return jc if jc.active else None
 
 
 def _join_counts(bundle, roles, config, order):

@@ -115,21 +115,30 @@ class ArrLoss:
             raw = self.poly.residuals(F, params)
         else:
             raw = [f(jets, params) for f in self.fns]
-        if not self.normalised:
-            return [r / s for r, s in zip(raw, self.scales)]
-        return [r / (self._theta(i, params) * s) for i, (r, s) in enumerate(zip(raw, self.scales))]
+        return self._normalised(raw, params)
 
-    def loss(self, jets, params, weights: torch.Tensor, forms=None) -> torch.Tensor:
-        """Weighted ``MSE_r`` (weights sum to 1 over the collocation points)."""
+    def loss(self, jets, params, weights: torch.Tensor, forms=None, jumps=None) -> torch.Tensor:
+        """Weighted ``MSE_r`` (weights sum to 1 over the collocation points); ``jumps``: optional
+        ``(forms, weights)`` of the jump conditions (:mod:`.jump_conditions`), added with their weights."""
         rs = self.residuals(jets, params, forms)
         if self.residual == "square_of_sum":
             total = rs[0]
             for r in rs[1:]:
                 total = total + r
             return (weights * total * total).sum()
-        return sum((weights * r * r).sum() for r in rs)
+        total = sum((weights * r * r).sum() for r in rs)
+        if jumps is not None:
+            FJ, wJ = jumps
+            total = total + sum((wJ * r * r).sum() for r in self._normalised(self.poly.residuals(FJ, params), params))
+        return total
 
-    def reduce(self, jets, weights: torch.Tensor, start: dict[str, float]) -> dict[str, float] | None:
+    def _normalised(self, raw, params):
+        """Raw relation values divided by their normalisers and scales."""
+        if not self.normalised:
+            return [r / s for r, s in zip(raw, self.scales)]
+        return [r / (self._theta(i, params) * s) for i, (r, s) in enumerate(zip(raw, self.scales))]
+
+    def reduce(self, jets, weights: torch.Tensor, start: dict[str, float], jumps=None) -> dict[str, float] | None:
         """Parameters minimising the normalised ``MSE_r`` for these jets, from ``start``
         (:func:`~rpinn.learning.normalise.reduced_solve`); ``None`` without a monomial basis
         or on non-finite jets."""
@@ -138,36 +147,34 @@ class ArrLoss:
         if self.residual == "square_of_sum" and len(self.arrs) > 1:
             return None                       # the paper's summed residual has no per-relation Gram matrix
         return reduced_solve(self.poly, self.normalisers, self.scales, self.poly.forms(jets), weights,
-                             start, self.bounds, self.used)
+                             start, self.bounds, self.used, jumps=jumps)
 
-    def solve(self, jets, weights: torch.Tensor, forms=None) -> dict[str, float]:
-        """Variable projection: least-squares parameters for the current jets (needs ``affine``)."""
+    def solve(self, jets, weights: torch.Tensor, forms=None, jumps=None) -> dict[str, float]:
+        """Variable projection: least-squares parameters for the current jets (needs ``affine``);
+        ``jumps``: optional ``(forms, weights)`` of the jump conditions, extra rows of each relation."""
         if not self.used:
             return {n: self.guess[n] for n in self.names}
         with torch.no_grad():
-            sw = torch.sqrt(weights).reshape(-1).double()
             cols = {n: [] for n in self.used}
-            rhs = []
+            rhs, parts = [], []
             if self.poly is not None:
                 affine = self.poly.affine((forms if forms is not None else self.poly.forms(jets)).detach())
             else:
                 affine = [f(jets) for f in self.affine_fns]
-            parts = []
-            for form, scale in zip(affine, self.scales):
-                c = torch.as_tensor(form.get(None, 0.0), dtype=torch.float64, device=weights.device
-                                    ).expand_as(weights).reshape(-1)
-                a = {n: torch.as_tensor(form.get(n, 0.0), dtype=torch.float64, device=weights.device
-                                        ).expand_as(weights).reshape(-1)
-                     * abs(self.guess[n] or 1.0) for n in self.used}
-                parts.append((c.double() / scale, {n: v.double() / scale for n, v in a.items()}))
+            blocks = [(affine, weights)]
+            if jumps is not None and self.poly is not None and self.residual != "square_of_sum":
+                FJ, wJ = jumps
+                blocks.append((self.poly.affine(FJ.detach()), wJ))
+            for aff, w in blocks:
+                parts += self._affine_parts(aff, w)
             if self.residual == "square_of_sum":
                 c = sum(p[0] for p in parts)
                 a = {n: sum(p[1][n] for p in parts) for n in self.used}
                 parts = [(c, a)]
             for c, a in parts:
-                rhs.append(-c * sw)
+                rhs.append(-c)
                 for n in self.used:
-                    cols[n].append(a[n] * sw)
+                    cols[n].append(a[n])
             A = torch.stack([torch.cat(cols[n]) for n in self.used], dim=1)
             b = torch.cat(rhs)
             mu = _least_squares(A, b)
@@ -179,6 +186,18 @@ class ArrLoss:
             lo, hi = self.bounds[n]
             out[n] = min(max(m * abs(self.guess[n] or 1.0), lo), hi)
         return out
+
+    def _affine_parts(self, affine, w: torch.Tensor):
+        """``(c, {name: A})`` of every relation: scaled by its ARR scale (and the guesses), flattened
+        and multiplied by the square roots of the row weights ``w`` (the batch shape of the forms)."""
+        sw = torch.sqrt(w).reshape(-1).double()
+        parts = []
+        for form, scale in zip(affine, self.scales):
+            c = torch.as_tensor(form.get(None, 0.0), dtype=torch.float64, device=w.device).expand_as(w).reshape(-1)
+            a = {n: torch.as_tensor(form.get(n, 0.0), dtype=torch.float64, device=w.device).expand_as(w).reshape(-1)
+                 * abs(self.guess[n] or 1.0) for n in self.used}
+            parts.append((c.double() / scale * sw, {n: v.double() / scale * sw for n, v in a.items()}))
+        return parts
 
 
 def _least_squares(A: torch.Tensor, b: torch.Tensor):

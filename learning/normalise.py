@@ -119,7 +119,7 @@ class Normaliser:
 
 def reduced_solve(poly, normalisers: list[Normaliser], scales: list[float], F: torch.Tensor,
                   weights: torch.Tensor, start: Mapping[str, float], bounds: Mapping[str, tuple],
-                  used: list[str], *, factors=(1.0, 0.5, 2.0)) -> dict[str, float] | None:
+                  used: list[str], *, factors=(1.0, 0.5, 2.0), jumps=None) -> dict[str, float] | None:
     """Parameters minimising the normalised ``MSE_r`` on fixed forms ``F`` (see the module docstring).
 
     Parameters
@@ -131,6 +131,8 @@ def reduced_solve(poly, normalisers: list[Normaliser], scales: list[float], F: t
     start : parameter values to start from (the guesses); each start is scaled by ``factors``
     bounds : ``{name: (lo, hi)}``
     used : the parameters the relations involve (the others keep their start values)
+    jumps : optional ``(forms, weights)`` of the jump conditions (:mod:`.jump_conditions`), whose
+        Gram matrices add to the relations'
 
     Returns
     -------
@@ -142,6 +144,9 @@ def reduced_solve(poly, normalisers: list[Normaliser], scales: list[float], F: t
     with torch.no_grad():
         Fw = F.detach().reshape(F.shape[0], -1).double()
         w = weights.detach().reshape(-1).double()
+        if jumps is not None:
+            Fw = torch.cat([Fw, jumps[0].detach().reshape(F.shape[0], -1).double()], dim=1)
+            w = torch.cat([w, jumps[1].detach().reshape(-1).double()])
         if not bool(torch.isfinite(Fw).all()):
             return None
         blocks = []

@@ -177,7 +177,8 @@ class Polynomials:
         *head, (leaf, e) = m
         return tuple(head) + (((leaf, e - 1),) if e > 1 else ())
 
-    def _matrix(self, like: torch.Tensor) -> torch.Tensor:
+    def matrix(self, like: torch.Tensor) -> torch.Tensor:
+        """The coefficient matrix ``C`` (rows x monomials) in the dtype and device of ``like`` (cached)."""
         key = (like.dtype, like.device)
         if key not in self._c:
             self._c[key] = torch.tensor(self.coef, dtype=like.dtype, device=like.device)
@@ -199,7 +200,7 @@ class Polynomials:
             else:
                 table[m] = table[self._parent(m)] * vals[m[-1][0]]
         M = torch.stack([table[m].expand(shape) for m in self.monos]).reshape(len(self.monos), -1)
-        return (self._matrix(ref) @ M).reshape(len(self.rows), *shape)
+        return (self.matrix(ref) @ M).reshape(len(self.rows), *shape)
 
     def residuals(self, F: torch.Tensor, params: Mapping[str, torch.Tensor]) -> list[torch.Tensor]:
         """Every relation's value from its forms and the parameter values."""
