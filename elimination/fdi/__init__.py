@@ -4,14 +4,15 @@ Main entry points (see ``docs/fdi.md``):
 
 - :class:`~rpinn.elimination.fdi.residuals.ResidualGenerator` -- evaluate ARRs on data;
 - :func:`~rpinn.elimination.fdi.report.diagnose` -- the whole pipeline on one record (evaluated
-  once): thresholds (a fault-free record, or the record's first 25 %), alarms, isolation, a report
+  once): thresholds (a fault-free record, records simulated by the model, or the record's first 25 %), alarms, isolation, a report
   that renders itself (``to_text``, ``to_dict``); :func:`~rpinn.elimination.fdi.plots.write_plots` draws it;
 - :func:`~rpinn.elimination.fdi.report.calibrate_generator` -- thresholds alone (e.g. for export);
+  :func:`~rpinn.elimination.fdi.report.calibrate_from_model` -- from records simulated by the model;
 - :func:`~rpinn.elimination.fdi.export.export_python` -- standalone numpy module.
 """
 from __future__ import annotations
 
-__all__ = ["ResidualGenerator", "calibrate_generator", "diagnose", "FdiReport", "write_plots", "export_python",
+__all__ = ["ResidualGenerator", "calibrate_generator", "calibrate_from_model", "diagnose", "FdiReport", "write_plots", "export_python",
            "FaultSignature", "isolate"]
 
 
@@ -19,7 +20,7 @@ def __getattr__(name):  # lazy: importing the package stays cheap
     if name == "ResidualGenerator":
         from .residuals import ResidualGenerator
         return ResidualGenerator
-    if name in ("calibrate_generator", "diagnose", "FdiReport"):
+    if name in ("calibrate_generator", "calibrate_from_model", "diagnose", "FdiReport"):
         from . import report
         return getattr(report, name)
     if name == "write_plots":

@@ -1,7 +1,8 @@
 """One entry point for fault detection and isolation on a record: :func:`diagnose`.
 
 Residuals (the record evaluated once) -> calibrated thresholds (a separate
-fault-free record, or the start of the record: the 25 % default window) ->
+fault-free record, nominal records simulated by the model, or the start of the record: the 25 %
+window when no model is given) ->
 alarms -> single-fault isolation, with a report that says how the thresholds
 were obtained (which fault-free data) and where the residuals were masked.
 :meth:`FdiReport.to_text` renders it; :mod:`~rpinn.elimination.fdi.plots` draws it.
