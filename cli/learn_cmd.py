@@ -24,10 +24,11 @@ from rpinn.elimination.arr.fleet import is_many
               help="After the R-PINN, refine by output-error least squares on the model's simulator "
                    "(parameters and initial state; needs the model, not a bundle). result.json keeps both.")
 @O.fit_options
+@O.no_sidecar_option
 @click.option("--results", "results_dir", type=click.Path(file_okay=False), default=None,
               help="Fleet: write <record>.result.json for every record into this folder.")
 @O.fleet_options
-def learn(system, data_path, seed, output, plots, refine, results_dir, scheduler, workers, **fit_opts):
+def learn(system, data_path, seed, output, plots, refine, no_sidecar, results_dir, scheduler, workers, **fit_opts):
     """Learn the unknown parameters of SYSTEM from measured inputs and outputs.
 
     SYSTEM is a YAML model, a bundled name, or an ARR bundle (.json, from
@@ -45,7 +46,9 @@ def learn(system, data_path, seed, output, plots, refine, results_dir, scheduler
                                       results_dir=results_dir, scheduler=scheduler, workers=workers), output)
     bar = ProgressBar(config.warmup_epochs + config.epochs)
     try:
-        result = fit_model(O.load_source(system), data_path, config, seed=seed, progress=bar, refine=refine)
+        source = O.load_source(system)
+        result = fit_model(source, O.data_for(source, data_path, no_sidecar), config, seed=seed, progress=bar,
+                           refine=refine)
     except TrainingError as exc:
         if getattr(exc, "result", None) is not None and output:
             O.write_output(exc.result.to_json(), output, "the partial result")

@@ -188,6 +188,18 @@ no_sidecar_option = click.option("--no-sidecar", "no_sidecar", is_flag=True,
                                       "detected in the inputs.")
 
 
+def data_for(source, path: str | None, no_sidecar: bool):
+    """What ``--data`` gives a fit: the path itself, or with --no-sidecar the record loaded without its
+    sidecar (by the model, or by the contract's reader for a bundle's signals)."""
+    if not path or not no_sidecar:
+        return path
+    if hasattr(source, "load_data"):
+        return source.load_data(path, sidecar=False)
+    from rpinn.elimination.arr import load_data as read
+    return read(path, inputs=source.signal_names("input"), outputs=source.signal_names("output"),
+                system=source.system, sidecar=False)
+
+
 def load_data(model, path: str, no_sidecar: bool = False):
     """A record of ``model`` from ``--data``-like options (the sidecar checked, or ignored with --no-sidecar)."""
     return model.load_data(path, sidecar=not no_sidecar)

@@ -90,3 +90,18 @@ def test_residuals_no_sidecar_option(records, tmp_path):
     r = CliRunner().invoke(cli, args + ["--no-sidecar"])
     assert r.exit_code == 0, r.output
     assert "diagnosis:" in r.output
+
+
+def test_learn_no_sidecar_loads_without_it(records, tmp_path):
+    from click.testing import CliRunner
+
+    from helpers import load_system
+    from rpinn.cli import options as O
+    from rpinn.cli.main import cli
+    shutil.copy(records / "a.csv", tmp_path / "r.csv")
+    shutil.copy(records / "b.csv.json", tmp_path / "r.csv.json")
+    model = load_system("friction")
+    assert O.data_for(model, str(tmp_path / "r.csv"), False) == str(tmp_path / "r.csv")   # read (and checked) later
+    d = O.data_for(model, str(tmp_path / "r.csv"), True)
+    assert d.meta == {} and d.n == 2000
+    assert "--no-sidecar" in CliRunner().invoke(cli, ["learn", "--help"]).output
