@@ -258,13 +258,34 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
         after = until if after is None else after
     else:
         where = getattr(calibration, "path", None)
-        cal = calibrate(generator.evaluate(calibration), source=source or f"fault-free record {where or '(in memory)'}",
-                        **rule)
+        nominal = generator.evaluate(calibration)
+        cal = calibrate(nominal, source=source or f"fault-free record {where or '(in memory)'}", **rule)
+        cal.warnings.extend(_noise_mismatch(nominal, res))
     alarms = detect(res, cal, after=after)
     sig = FaultSignature.from_bundle(generator.bundle, generator.names)
     diag = isolate({k: v.alarm for k, v in alarms.items()}, sig)
     return FdiReport(alarms=alarms, diagnosis=diag, calibration=cal, signature=sig, residuals=res,
                      parameters=dict(generator.parameters), checked_after=after)
+
+
+#: Noise levels of the calibration record and the data differing by more than this factor are reported.
+NOISE_MISMATCH = 3.0
+
+
+def _noise_mismatch(nominal: Residuals, data: Residuals) -> list[str]:
+    """Warnings where the calibration record is much noisier or cleaner than the data (the smoothing bias
+    relative to the noise, and with it the normalised statistic, then differs between the two)."""
+    out = []
+    for x, s_data in sorted((data.noise or {}).items()):
+        s_cal = (nominal.noise or {}).get(x)
+        if not s_cal or not s_data:
+            continue
+        ratio = s_data / s_cal
+        if ratio > NOISE_MISMATCH or ratio < 1.0 / NOISE_MISMATCH:
+            out.append(f"the noise on {x} is {ratio:.3g} x that of the calibration record: the thresholds may not "
+                       "fit the data (calibrate on a record of the same noise level, or omit --calibrate to "
+                       "calibrate on records simulated at the data's noise level)")
+    return out
 
 
 def normalised(report: FdiReport, name: str) -> np.ndarray:

@@ -106,3 +106,10 @@ def test_for_record_fixes_the_window(simulate_friction):
     d = SavitzkyGolay(degree=2).for_record(t, jumps)
     assert d.window == K.default_window(t, jumps, 2) <= K.MAX_WINDOW
     assert SavitzkyGolay(window=51, degree=2).for_record(t, jumps).window == 51
+
+
+def test_a_calibration_record_of_another_noise_level_is_reported(gen, simulate_friction):
+    rep = diagnose(gen, as_columns(simulate_friction(seed=2, snr_db=70.0)), as_columns(simulate_friction(seed=1)))
+    assert any("that of the calibration record" in w for w in rep.calibration.warnings)
+    same = diagnose(gen, as_columns(simulate_friction(seed=2)), as_columns(simulate_friction(seed=1)))
+    assert not any("calibration record" in w for w in same.calibration.warnings)
