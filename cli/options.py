@@ -11,6 +11,7 @@ from pathlib import Path
 import click
 
 from rpinn.elimination.arr import DataError, FormatError
+from rpinn.learning.registry import ENGINE_NAMES, METHOD_NAMES
 
 system_argument = click.argument("system")
 
@@ -216,14 +217,14 @@ calibrate_option = click.option("--calibrate", "nominal_path", type=click.Path(d
 FIT_FIELDS = ("method", "arrs", "epochs", "lr", "device", "engine", "dtype", "threads", "max_seconds", "continuity")
 
 fit_options = apply([
-    click.option("--method", type=click.Choice(["rpinn", "state-pinn"]), default="rpinn", show_default=True,
+    click.option("--method", type=click.Choice(list(METHOD_NAMES)), default="rpinn", show_default=True,
                  help="rpinn: fit the ARRs (states eliminated); state-pinn: the classic PINN baseline with a network for every state."),
     click.option("--arrs", default=None, help="Comma-separated ARR names (default: automatic selection)."),
     click.option("--epochs", type=int, default=None, help="Adam epochs of the joint stage."),
     click.option("--lr", type=POSITIVE, default=None, help="Adam learning rate (default from the configuration)."),
     click.option("--device", default="cpu", show_default=True, help="cpu or cuda."),
     click.option("--paper", is_flag=True, help="The seed paper's configuration as printed."),
-    click.option("--engine", type=click.Choice(["taylor", "autograd"]), default=None, help="Derivative engine."),
+    click.option("--engine", type=click.Choice(list(ENGINE_NAMES)), default=None, help="Derivative engine."),
     click.option("--dtype", type=click.Choice(["float32", "float64"]), default=None,
                  help="Floating-point precision of the networks and residuals (default from the configuration)."),
     click.option("--threads", type=int, default=None, help="torch intra-op threads (default 1)."),

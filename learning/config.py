@@ -1,20 +1,27 @@
 """Fit configuration: our defaults, and the seed paper's recipe as printed (``paper()``)."""
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+import math
+from dataclasses import dataclass, fields, replace
 
 from rpinn.elimination.arr import TrainingError
 
 from .network import DEFAULT_HIDDEN, PAPER_HIDDEN
 
 
-@dataclass
+@dataclass(frozen=True)
 class FitConfig:
     """Options of :func:`rpinn.learning.fit.fit` (see ``docs/learning.md``).
 
     Attributes
     ----------
-    method : ``"rpinn"`` or ``"state-pinn"``
+    Frozen and validated at construction (a bad value raises :class:`TrainingError` at once); the
+    swappable parts are objects: ``method`` a :class:`~rpinn.learning.methods.LearningMethod`
+    (``RPinn()``, ``StatePinn()``), ``engine`` a :class:`~rpinn.learning.derivatives.DerivativeEngine`
+    (``TaylorEngine()``, ``AutogradEngine()``); their registry names are accepted and turned into
+    instances. What a fit *found* (segments, scales, ...) is in the result's ``outcome``, not here.
+
+    method : the learning method (default R-PINN)
     arrs : list of ARR names, or None for the default selection (:mod:`~rpinn.learning.select`)
     hidden : hidden layer widths of each network
     segments : one network per segment between input jumps (default) or one network overall
@@ -24,7 +31,7 @@ class FitConfig:
         represents more than this many extrema of a signal (:func:`~rpinn.learning.series.windows`;
         None: no windows); the windows' networks are joined in value and derivatives
     time_only : network input is time only (default); False gives the paper's ``z = [u; t]``
-    engine : ``"taylor"`` (default) or ``"autograd"``
+    engine : the derivative engine (default Taylor mode)
     dtype : ``"float64"`` (default) or ``"float32"``
     warmup_epochs, warmup_lbfgs : data-only fit of the surrogate before the physics enters
     epochs : Adam epochs with the full loss (default 0: the joint stage is L-BFGS only)
@@ -49,16 +56,21 @@ class FitConfig:
         for ``patience`` epochs
     max_seconds : training time budget (stops training, not an error)
     seed, device, threads : determinism and hardware (``threads``: torch intra-op threads)
+    balance : multiplies the target of the balanced ARR scaling (``MSE_r = balance * MSE_y`` at the start
+        of the joint stage; the state PINN's residual balance too)
+    smooth_inputs : state PINN: fit the measured inputs by networks (default) or use the raw samples
+    balance_to_data : state PINN: scale the equations so that ``MSE_r`` starts at ``MSE_y`` (a measured
+        alternative, docs/learning.md)
     """
 
-    method: str = "rpinn"
+    method: object = "rpinn"
     arrs: list | None = None
     hidden: tuple = DEFAULT_HIDDEN
     segments: bool = True
     max_features: int | None = 4
     jump_conditions: bool = True
     time_only: bool = True
-    engine: str = "taylor"
+    engine: object = "taylor"
     dtype: str = "float64"
     warmup_epochs: int = 60
     warmup_lbfgs: int = 300
@@ -82,15 +94,38 @@ class FitConfig:
     device: str = "cpu"
     threads: int | None = 1
     paper: bool = False
-    extra: dict = field(default_factory=dict)   # experimental knobs, e.g. {"balance": 10.0}
+    balance: float = 1.0
+    smooth_inputs: bool = True
+    balance_to_data: bool = False
+
+    def __post_init__(self):
+        from .derivatives import DerivativeEngine, get_engine
+        from .methods import method_named
+        if not isinstance(self.engine, DerivativeEngine):
+            if not isinstance(self.engine, str):
+                raise TrainingError(f"unknown derivative engine {self.engine!r}", where="option engine",
+                                    fix="use taylor or autograd")
+            object.__setattr__(self, "engine", get_engine(self.engine))
+        object.__setattr__(self, "method", method_named(self.method))
+        if self.arrs is not None:
+            object.__setattr__(self, "arrs", list(self.arrs))
+        object.__setattr__(self, "hidden", tuple(self.hidden) if not isinstance(self.hidden, int) else (self.hidden,))
+        self.validate()
 
     def validate(self) -> "FitConfig":
         def bad(opt, what, fix):
             raise TrainingError(what, where=f"option {opt}", fix=fix)
-        if self.method not in ("rpinn", "state-pinn"):
-            bad("method", f"unknown method {self.method!r}", "use rpinn or state-pinn")
-        if self.engine not in ("taylor", "autograd"):
-            bad("engine", f"unknown derivative engine {self.engine!r}", "use taylor or autograd")
+        for name, typ in (("warmup_epochs", int), ("warmup_lbfgs", int), ("epochs", int), ("lbfgs_iters", int),
+                          ("batch_size", int), ("patience", int), ("seed", int)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, typ):
+                bad(name, f"{name} = {v!r} is not an integer", f"give a whole number for {name}")
+        for name in ("lr", "w_y", "w_r", "w_c", "jump_margin", "tol", "max_seconds", "balance"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                bad(name, f"{name} = {v!r} is not a finite number", f"give a finite number for {name}")
+        if self.balance <= 0:
+            bad("balance", f"balance = {self.balance} is not positive", "use a positive factor, e.g. 1")
         if self.dtype not in ("float32", "float64"):
             bad("dtype", f"unknown dtype {self.dtype!r}", "use float32 or float64")
         if self.residual not in ("sum_of_squares", "square_of_sum"):
@@ -122,8 +157,11 @@ class FitConfig:
         return self
 
     def to_dict(self) -> dict:
-        d = asdict(self)
+        """JSON-ready fields (the method and the engine by their registry names)."""
+        d = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["method"], d["engine"] = self.method.name, self.engine.name
         d["hidden"] = list(self.hidden)
+        d["arrs"] = list(self.arrs) if self.arrs is not None else None
         return d
 
     @classmethod
@@ -154,7 +192,10 @@ class FitConfig:
                                 fix=f"use fields of FitConfig: {', '.join(sorted(known))}")
         if "hidden" in raw:
             raw["hidden"] = tuple(raw["hidden"])
-        return replace(base if base is not None else cls(), **raw)
+        try:
+            return replace(base if base is not None else cls(), **raw)
+        except TrainingError as exc:              # a bad value: name the file it came from
+            raise exc.with_file(str(path)) from None
 
 
 def paper(**overrides) -> FitConfig:

@@ -25,8 +25,7 @@ from rpinn.elimination.arr import ArrBundle
 from rpinn.elimination.arr import TrainingError
 
 from .config import FitConfig
-from .context import generator, torch_context
-from .derivatives import get_engine
+from .context import generator
 from .joins import Joins
 from .jump_conditions import JumpConditions
 from .layout import Layout
@@ -62,15 +61,12 @@ def fit(bundle: ArrBundle, data, config: FitConfig | None = None, *, progress=No
     ------
     TrainingError, DataError, FormatError
     """
-    config = (config or FitConfig()).validate()
-    if config.method == "state-pinn":
-        from .state_pinn import fit_state_pinn
-        return annotate(fit_state_pinn(bundle, data, config, progress=progress), bundle)
-    with torch_context(config) as (device, dtype):
-        return annotate(_fit_rpinn(bundle, data, config, device, dtype, progress), bundle)
+    config = config or FitConfig()
+    return annotate(config.method.fit(bundle, data, config, progress=progress), bundle)
 
 
-def _fit_rpinn(bundle, data, config, device, dtype, progress):
+def fit_rpinn(bundle, data, config, device, dtype, progress):
+    """The R-PINN recipe of the module docstring (called by :class:`~rpinn.learning.methods.RPinn`)."""
     t_start = time.perf_counter()
     torch.manual_seed(config.seed)
     gen = generator(config.seed)
@@ -103,7 +99,7 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
     net = SignalSurrogate(fitted, mean, std, lay.centres, lay.halves, config.hidden, n_cov=len(covs),
                           dtype=dtype, generator=gen).to(device)
     net.init_output_bias((lay.segment_means(fitted) - mean) / std)
-    engine = get_engine(config.engine)
+    engine = config.engine
     K = loss_r.max_order
 
     names = [p["name"] for p in bundle.parameters]
@@ -188,7 +184,7 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
             if reduced is not None:
                 pars.assign(reduced)
         if config.arr_scale == "balanced" and (use_varpro or reduced is not None):   # else "data"
-            target = float(data_loss(pred0, full[0], full[1]).detach()) * config.extra.get("balance", 1.0)
+            target = float(data_loss(pred0, full[0], full[1]).detach()) * config.balance
             loss_r.set_residual_scales({n: v[:, lay.colloc] for n, v in jets.items()}, pars.current(), target)
         if joins.active:
             joins.set_scales(jets, full[1])
@@ -201,10 +197,10 @@ def _fit_rpinn(bundle, data, config, device, dtype, progress):
             pars.values = loss_r.solve(jets, full[2], jumps=jumps_now())
     except TrainingError as exc:
         exc.result = _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted,
-                             covs, cov_all, arrs, loss_r)
+                             covs, cov_all, arrs, loss_r, jc)
         raise
     return _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
-                   arrs, loss_r)
+                   arrs, loss_r, jc)
 
 
 def _jump_conditions(bundle, config, lay, fitted, covs, loss_r, roles):
@@ -231,18 +227,20 @@ def _join_counts(bundle, roles, config, order):
 
 
 def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
-            arrs, loss_r):
+            arrs, loss_r, jc):
     with torch.no_grad():
         pred = net(lay.t, cov_all) * net.std + net.mean
     fitted_np = lay.to_numpy(pred)
-    cfg = config.to_dict()
-    cfg.update({"arrs": [a.name for a in arrs], "arr_scales": dict(zip([a.name for a in arrs], loss_r.scales)),
-                "variable_projection": bool(config.varpro and loss_r.affine), "segments_used": lay.S, "windows": list(lay.series.windows),
-                "arr_evaluation": "monomial basis" if loss_r.poly is not None else "closures",
-                "jump_times": list(lay.series.jumps), "warnings": list(warnings), "system": bundle.system,
-                "stopped": trainer.stopped})
+    outcome = {"arrs": [a.name for a in arrs], "arr_scales": dict(zip([a.name for a in arrs], loss_r.scales)),
+               "normalisers": {a.name: n.text for a, n in zip(arrs, loss_r.normalisers) if n is not None},
+               "variable_projection": bool(config.varpro and loss_r.affine), "segments_used": lay.S,
+               "windows": list(lay.series.windows),
+               "arr_evaluation": "monomial basis" if loss_r.poly is not None else "closures",
+               "jump_conditions": len(jc.bounds) if jc is not None else 0,
+               "jump_times": list(lay.series.jumps), "system": bundle.system, "stopped": trainer.stopped}
     return FitResult(method="rpinn", estimates=estimates,
                      true={p["name"]: p.get("true") for p in bundle.parameters},
-                     seconds=time.perf_counter() - t_start, epochs=trainer.epoch, history=history, config=cfg,
+                     seconds=time.perf_counter() - t_start, epochs=trainer.epoch, history=history,
+                     config=config.to_dict(), outcome=outcome,
                      warnings=warnings, fitted={n: fitted_np[:, j] for j, n in enumerate(fitted)},
                      measured={n: lay.series.signals[n] for n in fitted}, t=lay.series.t, stopped=trainer.stopped)

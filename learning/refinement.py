@@ -29,9 +29,10 @@ from typing import Any, Mapping
 
 from rpinn.elimination.arr import ArrBundle, RpinnError, fold
 
+from .registry import REFINE_NAMES
 from .result import FitResult
 
-REFINE_MODES = ("output-error", "none")
+REFINE_MODES = REFINE_NAMES
 """``--refine`` choices: output-error least squares after the R-PINN (default), or none."""
 
 MISMATCH_RMS = 1.5

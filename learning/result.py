@@ -32,6 +32,8 @@ class FitResult:
     history: dict[str, list]
     config: dict[str, Any]
     warnings: list[str] = field(default_factory=list)
+    #: what the fit found and did (selected ARRs, scales, segments, windows, jump conditions, ...)
+    outcome: dict[str, Any] = field(default_factory=dict)
     fitted: dict[str, np.ndarray] = field(default_factory=dict)
     measured: dict[str, np.ndarray] = field(default_factory=dict)
     t: np.ndarray | None = None
@@ -74,6 +76,7 @@ class FitResult:
             "epochs": self.epochs,
             "history": self.history,
             "config": self.config,
+            "outcome": self.outcome,
         }
 
     def to_json(self) -> str:

@@ -6,7 +6,7 @@ measured or not) on each segment between input jumps (:mod:`.state_net`). The lo
 measured ``y``, divided by the output's standard deviation), ``MSE_r`` the dynamic and
 algebraic equations of the bundle's ``model`` section (AST with ``var`` nodes). Measured
 inputs enter at order 0, smoothed by a network output of their own that is fitted to them like
-an output (``extra["smooth_inputs"]=False``: the raw samples; their noise is then absorbed by
+an output (``smooth_inputs=False``: the raw samples; their noise is then absorbed by
 the states' derivatives, e.g. ``L i' = U - ...`` — b1 0.99 % instead of 0.57 % on friction seed 4).
 The recipe:
 
@@ -19,11 +19,11 @@ The recipe:
 2. **Fixed equation scales** from that consistent estimate: each equation divided by the RMS
    size of its terms there (unit-free; ``arr_scale="balanced"`` and ``"data"`` both mean this
    for the state PINN, ``"none"`` keeps the raw equations), with the physics weighted like the
-   data (``config.extra["balance"]``, default 1, multiplies it). Scales are *not* recomputed
+   data (``config.balance``, default 1, multiplies it). Scales are *not* recomputed
    from the current networks during training: a scale taken from the networks being trained
    can reward shrinking every unmeasured term together with the parameters that multiply them.
    Tying the physics weight to the warm-up data misfit (the R-PINN's ``balanced``;
-   ``extra["balance_to_data"]``) was measured worse: on exact data that misfit is the network's
+   ``balance_to_data``) was measured worse: on exact data that misfit is the network's
    approximation error, so the physics got almost no weight (10 % off on the test drive model).
 3. **Joint training**: L-BFGS on the full loss (optionally Adam first, ``epochs``), the
    parameters by variable projection at every step when the equations are affine in them
@@ -45,7 +45,6 @@ from rpinn.elimination.arr import TrainingError
 
 from .compiler import compile_expr
 from .context import generator, torch_context
-from .derivatives import get_engine
 from .joins import Joins
 from .layout import Layout
 from .loss import ArrLoss
@@ -102,13 +101,13 @@ class _StatePinn:
         self.lay = lay = Layout(series, dtype=dtype, device=device, jump_margin=config.jump_margin)
         # measured inputs are smoothed by a network output of their own (fitted to the data like an
         # output): the raw input's noise would otherwise be absorbed by the derivatives of the states
-        self.smooth = [n for n in self.sig_names if roles.get(n) == "input"] if config.extra.get("smooth_inputs", True) \
+        self.smooth = [n for n in self.sig_names if roles.get(n) == "input"] if config.smooth_inputs \
             else []
         self.in_scale = {n: math.sqrt(_wmean((lay.values[n] - _wmean(lay.values[n], lay.w_data)) ** 2, lay.w_data))
                          or 1.0 for n in self.smooth}
         self.nets = UnknownNets(self.unknowns + self.smooth, lay.centres, lay.halves, config.hidden, dtype=dtype,
                                 generator=self.gen).to(device)
-        self.engine = get_engine(config.engine)
+        self.engine = config.engine
         self.fns = {e["name"]: compile_expr(e["expr"], bundle.constants, allow_unknowns=True,
                                             where=f"model.{e['name']}") for e in self.eqs}
         self.lphys = ArrLoss(self.phys, bundle.constants, bundle.parameters, residual="sum_of_squares",
@@ -273,10 +272,10 @@ class _StatePinn:
                 self.lphys.set_scales({n: v[:, lay.colloc] for n, v in jets.items()}, self.pars.current())
                 if self.use_varpro:
                     self.pars.values = self.lphys.solve(jets, full[2])
-            self.balance = float(c.extra.get("balance", 1.0))
+            self.balance = float(c.balance)
             if self.joins.active:
                 self.joins.set_scales(jets, full[1])
-            if c.extra.get("balance_to_data"):     # measured alternative (docs/learning.md): MSE_r starts at MSE_y
+            if c.balance_to_data:     # measured alternative (docs/learning.md): MSE_r starts at MSE_y
                 ly = float(self.data_loss(jets, full[0], full[1]))
                 lr_ = float(self.lphys.loss(jets, self.pars.current(), full[2]))
                 if ly > 0 and lr_ > 0 and math.isfinite(ly / lr_):
@@ -314,8 +313,7 @@ class _StatePinn:
                     continue
                 fitted[s] = lay.to_numpy((jets[s][0] - self.fns[e.name](jets, {})).unsqueeze(-1))[:, 0]
                 measured[s] = lay.series.signals[s]
-        cfg = c.to_dict()
-        cfg.update({"segments_used": lay.S, "jump_times": list(lay.series.jumps), "system": self.bundle.system,
+        outcome = ({"segments_used": lay.S, "jump_times": list(lay.series.jumps), "system": self.bundle.system,
                     "stopped": self.trainer.stopped, "variable_projection": self.use_varpro,
                     "initialisation": self.plan.to_dict(),
                     "equation_scales": dict(zip([e.name for e in self.phys], self.lphys.scales)),
@@ -323,4 +321,4 @@ class _StatePinn:
         return FitResult(method="state-pinn", estimates=self.pars.report(),
                          true={p["name"]: p.get("true") for p in self.bundle.parameters},
                          seconds=time.perf_counter() - self.t_start, epochs=self.trainer.epoch, history=self.history,
-                         config=cfg, fitted=fitted, measured=measured, t=lay.series.t, stopped=self.trainer.stopped)
+                         config=c.to_dict(), outcome=outcome, fitted=fitted, measured=measured, t=lay.series.t, stopped=self.trainer.stopped)

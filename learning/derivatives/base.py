@@ -25,6 +25,15 @@ class DerivativeEngine(abc.ABC):
 
     name: str = "?"
 
+    def __eq__(self, other) -> bool:          # engines are stateless: one of a kind is as good as another
+        return type(self) is type(other)
+
+    def __hash__(self) -> int:
+        return hash(type(self))
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
     @abc.abstractmethod
     def derivatives(self, net, x: torch.Tensor, time_col: int, order: int) -> torch.Tensor:
         """Return ``D`` of shape ``(order+1, S, M, n_out)`` with ``D[k] = d^k net(x) / dx[..., time_col]^k``.

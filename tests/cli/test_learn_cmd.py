@@ -43,7 +43,7 @@ def test_learn_bundle_and_csv(files, tmp_path, capsys):
     assert code == 0, err
     assert "parameter" in out and "rel. error" in out
     d = json.loads(res.read_text())
-    assert set(d) == {"parameters", "seconds", "epochs", "history", "config", "reported", "reason", "warnings",
+    assert set(d) == {"parameters", "seconds", "epochs", "history", "config", "outcome", "reported", "reason", "warnings",
                       "identifiable_combinations", "refinement", "identifiability"}
     assert set(d["parameters"]["a"]) >= {"estimate", "identifiable", "status", "std_error", "rpinn_estimate"}
     assert abs(d["parameters"]["a"]["estimate"] - TRUE_A) / TRUE_A < 2e-2

@@ -21,11 +21,11 @@ def test_rpinn_recovers_lag_parameters(bundle, data):
     r = fit(bundle, data, FitConfig(**SMALL))
     assert abs(r.estimates["a"] - TRUE_A) / TRUE_A < 1e-2
     assert abs(r.estimates["b"] - TRUE_B) / TRUE_B < 1e-2
-    assert r.config["segments_used"] == 2                      # split at the input jump
-    assert r.config["variable_projection"] is True
-    assert r.config["arr_evaluation"] == "monomial basis"
+    assert r.outcome["segments_used"] == 2                      # split at the input jump
+    assert r.outcome["variable_projection"] is True
+    assert r.outcome["arr_evaluation"] == "monomial basis"
     d = r.to_dict()
-    assert set(d) == {"parameters", "seconds", "epochs", "history", "config", "reported", "reason", "warnings",
+    assert set(d) == {"parameters", "seconds", "epochs", "history", "config", "outcome", "reported", "reason", "warnings",
                       "identifiable_combinations", "refinement", "identifiability"}
     assert set(d["parameters"]["a"]) >= {"estimate", "identifiable", "status", "std_error", "rpinn_estimate"}
     assert d["parameters"]["a"]["true"] == TRUE_A
@@ -42,14 +42,14 @@ def test_closure_fallback_fits_the_same(bundle, data, monkeypatch):
     fast = fit(bundle, data, cfg)
     monkeypatch.setattr(P, "MAX_TERMS", 1)
     slow = fit(bundle, data, cfg)
-    assert slow.config["arr_evaluation"] == "closures"
+    assert slow.outcome["arr_evaluation"] == "closures"
     for n in ("a", "b"):
         assert math.isclose(slow.estimates[n], fast.estimates[n], rel_tol=1e-6)
 
 
 def test_gradient_path_without_variable_projection(bundle, data):
     r = fit(bundle, data, FitConfig(**{**SMALL, "varpro": False, "epochs": 40, "lbfgs_iters": 400}))
-    assert r.config["variable_projection"] is False
+    assert r.outcome["variable_projection"] is False
     assert abs(r.estimates["a"] - TRUE_A) / TRUE_A < 2e-2
     assert abs(r.estimates["b"] - TRUE_B) / TRUE_B < 2e-2
 
@@ -73,7 +73,7 @@ def test_autograd_engine_gives_the_same_fit(bundle, data):
 def test_paper_config_runs_and_reports(bundle, data):
     cfg = paper(epochs=2, batches_per_epoch=5, hidden=(8, 4))
     r = fit(bundle, data, cfg)
-    assert r.config["paper"] is True and r.config["segments_used"] == 1
+    assert r.config["paper"] is True and r.outcome["segments_used"] == 1
     assert r.config["residual"] == "square_of_sum"
     assert r.epochs == 2 and np.isfinite(r.estimates["a"])
 
@@ -106,7 +106,7 @@ def test_a_segment_too_short_is_merged_with_a_warning_not_refused(bundle):
     # issue 11: the three-tank fit was refused ("segment 4 has only 14 samples")
     r = fit(bundle, lag_data(jump=0.01), FitConfig(**SMALL))
     assert any("segment 0" in w and "only 3 samples" in w and "merged" in w for w in r.warnings)
-    assert r.config["segments_used"] == 1
+    assert r.outcome["segments_used"] == 1
 
 
 @pytest.mark.parametrize("opt,value,match", [
@@ -140,3 +140,27 @@ def test_import_does_not_load_sympy():
     code = "import sys, rpinn.learning, rpinn.learning.fit, rpinn.learning.state_pinn; print('sympy' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_registries_hold_exactly_the_names_the_cli_offers():
+    from rpinn.learning.derivatives import ENGINES
+    from rpinn.learning.methods import METHODS
+    from rpinn.learning.registry import ENGINE_NAMES, METHOD_NAMES
+    assert set(METHODS) == set(METHOD_NAMES) and set(ENGINES) == set(ENGINE_NAMES)
+
+
+def test_config_is_frozen_validated_at_construction_and_takes_objects():
+    import dataclasses
+    from rpinn.learning.derivatives import AutogradEngine, TaylorEngine
+    from rpinn.learning.methods import RPinn, StatePinn
+    c = FitConfig(engine="autograd", method="state-pinn")
+    assert c.engine == AutogradEngine() and c.method == StatePinn()
+    assert FitConfig(engine=TaylorEngine(), method=RPinn()) == FitConfig()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.lr = 1.0
+    with pytest.raises(TrainingError, match="lr = 'fast' is not a finite number"):
+        FitConfig(lr="fast")
+    with pytest.raises(TrainingError, match="max_seconds = nan"):
+        FitConfig(max_seconds=float("nan"))
+    assert c.to_dict()["engine"] == "autograd" and c.to_dict()["method"] == "state-pinn"
+    assert not hasattr(c, "extra")

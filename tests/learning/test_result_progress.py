@@ -23,7 +23,7 @@ def result():
 def test_json_exact_keys_and_rel_error():
     d = json.loads(result().to_json())
     assert list(d) == ["parameters", "reported", "reason", "identifiable_combinations", "warnings", "refinement",
-                       "identifiability", "seconds", "epochs", "history", "config"]
+                       "identifiability", "seconds", "epochs", "history", "config", "outcome"]
     assert math.isclose(d["parameters"]["a"]["rel_error"], 0.01)
     assert d["parameters"]["b"] == {"estimate": 5.0, "true": None, "rel_error": None, "identifiable": None,
                                     "status": "unknown", "std_error": None, "rpinn_estimate": 5.0}

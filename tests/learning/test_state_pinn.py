@@ -82,13 +82,13 @@ def test_state_pinn_recovers_parameters_behind_unmeasured_unknowns():
     # x2 and F, raw equations) this fit collapsed to a = 0, b = 29; tying the physics weight to the
     # warm-up misfit instead of the term sizes gave a 4 % off.
     r = fit(drive_bundle(), drive_data(snr_db=50), FitConfig(**SMALL))
-    plan = r.config["initialisation"]
+    plan = r.outcome["initialisation"]
     # consistent start: x1 = y, then x2 = x1' + x1, then F = u - x2' (parameter-free), e3 left for a, b
     assert [[(s["unknown"], s["equation"]) for s in lvl] for lvl in plan["levels"]] == \
         [[("x1", "y")], [("x2", "e1")], [("F", "e2")]]
     assert abs(r.estimates["a"] - DRIVE_A) / DRIVE_A < 1.5e-2
     assert abs(r.estimates["b"] - DRIVE_B) / DRIVE_B < 1.5e-2
-    assert r.config["residual_balance"] == 1.0
+    assert r.outcome["residual_balance"] == 1.0
 
 
 def test_state_pinn_exact_data_recovers_drive_parameters_closely():
@@ -116,7 +116,7 @@ def test_unknown_reached_by_no_pointwise_solve_gets_a_physics_fit():
     data = lag_data()
     data.outputs = {"y": data.outputs["y"] ** 2}
     r = fit(b, data, FitConfig(**{**SMALL, "lbfgs_iters": 100}))
-    assert r.config["initialisation"]["undetermined"] == ["x"]
+    assert r.outcome["initialisation"]["undetermined"] == ["x"]
     assert "physics init" in r.history["stage"]
     assert all(np.isfinite(v) for v in r.estimates.values())
 
