@@ -43,7 +43,7 @@ def _leaf_checks(constants: Mapping[str, float], where: str):
     return const
 
 
-def _jet_getter(kind: str, where: str):
+def jet_getter(kind: str, where: str):
     def get(name: str, d: int):
         def leaf(jets, params):
             try:
@@ -123,8 +123,8 @@ def compile_expr(node: Node, constants: Mapping[str, float], *, allow_unknowns: 
     def pow_(base, n: int):
         return lambda jets, params: base(jets, params) ** n
 
-    return fold(node, num=num, sig=_jet_getter("signal", where), par=par, const=_leaf_checks(constants, where),
-                add=add, mul=mul, pow=pow_, var=_jet_getter("unknown", where) if allow_unknowns else None)
+    return fold(node, num=num, sig=jet_getter("signal", where), par=par, const=_leaf_checks(constants, where),
+                add=add, mul=mul, pow=pow_, var=jet_getter("unknown", where) if allow_unknowns else None)
 
 
 def parameter_degree(node: Node) -> int:
@@ -154,8 +154,8 @@ def compile_affine(node: Node, constants: Mapping[str, float], *, allow_unknowns
                           fix="use the gradient path for this relation (variable projection needs affine ARRs)")
     validate_expr(node, allow_unknowns=allow_unknowns)
     const_of = _leaf_checks(constants, where)
-    get = _jet_getter("signal", where)
-    get_var = _jet_getter("unknown", where)
+    get = jet_getter("signal", where)
+    get_var = jet_getter("unknown", where)
 
     def var(name: str, d: int):
         leaf = get_var(name, d)

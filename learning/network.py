@@ -17,7 +17,7 @@ from typing import Sequence
 import torch
 from torch import nn
 
-from .derivatives.taylor import _tanh
+from .derivatives.taylor import tanh_into
 
 PAPER_HIDDEN = (188, 144, 64, 32, 16, 8, 4, 2)
 """The seed paper's architecture (Sec. IV): 8 tanh hidden layers."""
@@ -71,7 +71,7 @@ class _Tanh(torch.autograd.Function):
     @staticmethod
     def forward(ctx, x):
         y = torch.empty_like(x)
-        _tanh(x, y)
+        tanh_into(x, y)
         ctx.save_for_backward(y)
         return y
 

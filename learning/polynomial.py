@@ -28,7 +28,7 @@ import torch
 from rpinn.elimination.arr import Node, fold
 from rpinn.elimination.arr import FormatError
 
-from .compiler import _jet_getter, validate_at
+from .compiler import jet_getter, validate_at
 
 MAX_TERMS = 20000
 """Most terms an expanded relation may have; beyond it :class:`TooLarge` is raised (callers fall back)."""
@@ -164,7 +164,7 @@ class Polynomials:
             for _, m in p:
                 for leaf, _ in m:
                     where_of.setdefault(leaf, w)
-        self._get = {leaf: _jet_getter("signal", where_of.get(leaf, wheres[0] if wheres else "expr"))(*leaf)
+        self._get = {leaf: jet_getter("signal", where_of.get(leaf, wheres[0] if wheres else "expr"))(*leaf)
                      for leaf in self.leaves}
         self.n = len(exprs)
         self._c = {}

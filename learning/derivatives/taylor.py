@@ -53,7 +53,7 @@ def _fma(dst, a, b, value, first):
         dst.addcmul_(a, b, value=value)
 
 
-def _tanh(x, out):
+def tanh_into(x, out):
     """``out = tanh(x)`` as ``2 sigmoid(2x) - 1``: four cheap passes, about 2-4x faster than ``torch.tanh`` on
     CPU (the absolute difference is a few units of the last place, far below the 1e-10 the engines agree to)."""
     torch.mul(x, 2.0, out=out)
@@ -72,7 +72,7 @@ def _tanh_forward(X, Y, Z, x1=None):
     """
     X, Y, Z = X.unbind(1), Y.unbind(1), Z.unbind(1)
     q = len(Y) - 1
-    _tanh(X[0], Y[0])
+    tanh_into(X[0], Y[0])
     torch.addcmul(torch.ones((), dtype=Y[0].dtype, device=Y[0].device), Y[0], Y[0], value=-1.0, out=Z[0])
     for k in range(1, q + 1):
         yk = Y[k]
