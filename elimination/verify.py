@@ -107,8 +107,8 @@ def verify(model: Model, text: str | sp.Expr, *, budget: Budget = Budget(), seed
     expr = parse(model, text) if isinstance(text, str) else sp.expand(text)
     known = frozenset(model.known_signals)
     orders = jets_in(expr, known)
-    if expr != 0 and not orders:
-        raise ModelError(f"the relation {expr} involves no measured signal", where="--arr",
+    if expr != 0 and not expr.free_symbols:  # a non-zero number: never zero (and no ring element to reduce)
+        raise ModelError(f"the relation is the constant {expr}: it never holds", where="--arr",
                          fix=f"write a relation among the measured signals of {model.name} "
                              f"({', '.join(list(model.outputs) + list(model.inputs))}) and their der()")
     top = max(orders.values(), default=0)
