@@ -22,6 +22,8 @@ equation by equation and each non-constant one is recorded as a non-zero conditi
 """
 from __future__ import annotations
 
+import re
+
 import sympy as sp
 
 from ..arr import ModelError
@@ -50,7 +52,7 @@ def text_of(expr: sp.Expr) -> str:
         name, k = split(s)
         if k:
             repl[s] = sp.Symbol(f"der({name})" if k == 1 else f"der({name}, {k})")
-    return sp.sstr(expr.xreplace(repl), order="lex")
+    return re.sub(r"\bAbs\(", "abs(", sp.sstr(expr.xreplace(repl), order="lex"))
 
 
 class TwinPass:
@@ -106,8 +108,8 @@ class TwinPass:
         if names & self.params and not names & (self.unknowns | self.inputs):
             self.fail(f"{text_of(e)} is a function of parameters only", f"introduce a parameter for "
                       f"{text_of(e)} itself (learn it, then invert the function)")
-        if not names & (self.unknowns | self.params):
-            out = self.known(e, names)
+        if not names & (self.unknowns | self.params) and not (e.is_Add or e.is_Mul):
+            out = self.known(e, names)  # sin(u), sqrt(g): one derived input or constant per function
         elif e.is_Add or e.is_Mul:
             out = e.func(*[self.conv(a) for a in e.args])
         elif e.is_Pow:
@@ -195,7 +197,9 @@ class TwinPass:
         if key not in self.memo:
             G = self.conv(g)
             dG = self.d(G)
-            first_sin = isinstance(e, sp.sin)
+            # sin(g) differential if the model uses it, cos(g) only where it uses cos(g) alone
+            first_sin = isinstance(e, sp.sin) or any(sp.sin(g) in (q.lhs - q.rhs).atoms(sp.sin)
+                                                     for q in self.m.equations)
             s = self.fresh("sin")
             c = f"cos{s[3:]}" if f"cos{s[3:]}" not in self.taken else self.fresh("cos")
             self.taken |= {c, f"def_{c}"}

@@ -49,10 +49,14 @@ def polynomialize(model):
 
     nonzero = []
     equations = []
-    for e, L, R, num, den, text in converted:
-        equations.append(Equation(e.name, text, kind(num, e.kind), L, R, num, den, e.faults))
+    for e, L, R, num, den, text in converted:  # model equations, the new definitions, then the outputs
+        if e.kind != OUTPUT:
+            equations.append(Equation(e.name, text, kind(num, e.kind), L, R, num, den, e.faults))
     for name, L, R, num, den, text in new:
         equations.append(Equation(name, text, kind(num, ALGEBRAIC), L, R, num, den, ()))
+    for e, L, R, num, den, text in converted:
+        if e.kind == OUTPUT:
+            equations.append(Equation(e.name, text, OUTPUT, L, R, num, den, e.faults))
     for eq in equations:
         cond = nonzero_condition(eq.denominator)
         if cond:
