@@ -25,7 +25,7 @@ def detect_jumps(t, u, *, factor: float = 8.0) -> list[float]:
     Examples
     --------
     >>> import numpy as np
-    >>> t = np.linspace(0.0, 1.0, 11)
+    >>> t = np.arange(11) / 10
     >>> u = t + np.where(t >= 0.3, 1.0, 0.0) + np.where(t >= 0.7, 1.0, 0.0)   # a ramp with two steps
     >>> detect_jumps(t, u)
     [0.3, 0.7]
