@@ -41,6 +41,7 @@ simulation:
   snr_db: 50
   initial: {h1: 0.52, h3: 0.42, h2: 0.32}
   inputs:
-    u1: {kind: steps, levels: [0.117, 0.175], hold: [2, 5]}
-    u2: {kind: steps, levels: [0.117, 0.175], hold: [2, 5]}
+    # smooth pump schedules (no jumps to mask: the ARR is of order 3 in y1)
+    u1: {kind: sine, amplitude: 0.029, frequency: 0.05, offset: 0.146}
+    u2: {kind: sine, amplitude: 0.029, frequency: 0.03, offset: 0.146, phase: 1.0}
   valid_region: ["h1 - h3 >= 0", "h3 - h2 >= 0", "h2 >= 0"]
