@@ -7,7 +7,11 @@ Grammar (``^`` and ``**`` are both power, right-associative)::
     term     := unary (('*' | '/') unary)*
     unary    := ('+' | '-') unary | power
     power    := atom (('^' | '**') unary)?
-    atom     := NUMBER | NAME | 'der' '(' NAME [',' INT] ')' | '(' expr ')'
+    atom     := NUMBER | NAME | 'der' '(' NAME [',' INT] ')' | FUNC '(' expr ')' | '(' expr ')'
+
+``FUNC`` (:data:`FUNCTIONS`: sqrt, exp, log, sin, cos, tan, tanh, abs, sign) and rational
+exponents are accepted only where ``Scope.functions`` is set (model equations and outputs,
+which :mod:`rpinn.elimination.polynomial_twin` makes polynomial); elsewhere they are rejected.
 
 Names become plain sympy symbols through :mod:`rpinn.elimination.jets`, so
 identifiers that clash with sympy built-ins (``I``, ``E``, ``S``, ``N``, ``Q``,
