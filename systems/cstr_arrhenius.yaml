@@ -9,6 +9,9 @@ description: >
   gives a relation of some 10^5 terms). The exponential makes it non-polynomial: the twin
   introduces one differential variable e = exp(...) with T^2*der(e) = ER*e*der(T). The one ARR
   is of order 3 in y; at 50 dB it detects large cooling faults only (f_cool of 10-20 K/min).
+  The learned parameters are the activation temperature ER and the heat-transfer rate h; kr is
+  known: a factor in front of exp() is not identifiable from the ARRs, because der(e) = e*G'
+  defines e = exp(g) only up to a constant factor (docs/polynomialisation.md, Limits).
 source: >
   D. E. Seborg, T. F. Edgar, D. A. Mellichamp, F. J. Doyle, "Process Dynamics and Control",
   4th ed., Wiley 2016, Example 2.5 and Section 2.4.5 (the exothermic CSTR: q = 100 L/min,
@@ -19,14 +22,14 @@ inputs: [v]
 outputs: {y: T - Tr}
 constants:
   qV: 1.0        # q/V, 1/min
+  kr: 1.0        # rate constant at Tr, 1/min (k0*exp(-ER/Tr))
   CAf: 1.0       # mol/L
   Tf: 350.0      # K
-  ER: 8750.0     # E/R, K
   Tr: 350.0      # K, reference temperature
   Tc0: 300.0     # K, nominal coolant temperature
   J: 209.2050209 # -dH/(rho*Cp), K L/mol
 parameters:
-  kr: {guess: 0.5, bounds: [0, null], true: 1.0}      # rate constant at Tr, 1/min
+  ER: {guess: 8000.0, bounds: [1000, 20000], true: 8750.0}   # activation temperature E/R, K
   h: {guess: 1.0, bounds: [0, null], true: 2.092}     # UA/(V*rho*Cp), 1/min
 equations:
   e1: der(CA) = qV*(CAf - CA) - kr*exp(-ER*(1/T - 1/Tr))*CA
