@@ -19,7 +19,7 @@ from rpinn.elimination.arr import ArrBundle, DataError, TrainingError, load_data
 
 from .config import FitConfig
 from .fit import fit
-from .refinement import REFINE_MODES
+from .refinement import REFINE_MODES, data_warnings
 from .refinement import refine as refine_result
 from .result import FitResult
 
@@ -78,7 +78,8 @@ def fit_model(source: Any, data: Any = None, config: FitConfig | str | os.PathLi
     bundle = source if isinstance(source, ArrBundle) else source.derive()
     data = _data(source, bundle, data, seed)
     result = fit(bundle, data, config, progress=progress)
-    return refine_result(result, source, data, mode=refine, seconds=refine_seconds)
+    refine_result(result, source, data, mode=refine, seconds=refine_seconds)
+    return data_warnings(result, bundle)
 
 
 def _data(source: Any, bundle: ArrBundle, data: Any, seed: int):

@@ -41,7 +41,7 @@ MISMATCH_RMS = 1.5
 A consistent fit gives ``1 ± 1/sqrt(2n)`` (n samples) up to the noise estimate's error (about 10 %,
 :func:`rpinn.elimination.simulation.refine.refine_output_error`); 1.5 leaves room for both."""
 
-__all__ = ["REFINE_MODES", "MISMATCH_RMS", "annotate", "combine", "refine", "evaluate"]
+__all__ = ["REFINE_MODES", "MISMATCH_RMS", "POOR", "annotate", "combine", "data_warnings", "refine", "evaluate"]
 
 
 def evaluate(node: dict, values: Mapping[str, float]) -> float:
@@ -105,7 +105,40 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
                         if v is not None and math.isfinite(v) and v > MISMATCH_RMS)
         result.warnings.append(f"model mismatch: the fitted model leaves output residuals far above the data's "
                                f"noise: {bad}; check the model's equations against the data")
+    for name in ref.at_bounds if better else ():
+        result.warnings.append(f"parameter {name} ended at its bound: the data do not pull it inside; check the "
+                               f"bound or the excitation of the record")
     return combine(result)
+
+
+POOR = 0.5
+"""Relative standard error above which an estimate is reported as poorly determined by the data."""
+
+
+def data_warnings(result: FitResult, bundle: ArrBundle) -> FitResult:
+    """Warnings when the record cannot determine what it is asked (in place): outputs without
+    excitation, estimates stuck at a bound, standard errors of the order of the estimate."""
+    for name, y in (result.measured or {}).items():
+        y = [float(v) for v in y]
+        if y and max(y) - min(y) <= 1e-12 * max(1.0, max(abs(v) for v in y)):
+            result.warnings.append(f"signal {name} is constant over the record: it carries no excitation, "
+                                   "and nothing can be identified from it")
+    bounds = {p["name"]: (list(p.get("bounds") or [None, None]) + [None, None])[:2] for p in bundle.parameters}
+    for name, v in result.estimates.items():
+        if result.identifiable.get(name) is False or v is None or not math.isfinite(v):
+            continue
+        lo, hi = bounds.get(name, (None, None))
+        if any(b is not None and abs(v - b) <= 1e-9 * max(1.0, abs(b)) for b in (lo, hi)):
+            if not any(w.startswith(f"parameter {name} ended at its bound") for w in result.warnings):
+                result.warnings.append(f"parameter {name} ended at its bound {v:g}: the data do not pull it inside; "
+                                       "check the bound or the excitation of the record")
+        se = result.std_errors.get(name)
+        if se is not None and math.isfinite(se) and abs(v) > 0 and se > POOR * abs(v):
+            result.warnings.append(f"parameter {name} is poorly determined by these data (standard error "
+                                   f"{100 * se / abs(v):.0f} % of the estimate): a longer or richer record is needed")
+        elif se is not None and not math.isfinite(se):
+            result.warnings.append(f"parameter {name} is not determined by these data (infinite standard error)")
+    return result
 
 
 def _clean(v):

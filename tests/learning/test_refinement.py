@@ -121,3 +121,28 @@ def test_a_parameter_in_no_arr_is_not_identifiable_without_an_identifiability_se
 def test_evaluate_a_parameter_expression():
     e = A.add(A.par("p1"), A.mul(A.num("1/2"), A.pow_(A.par("p3"), 2)))
     assert evaluate(e, {"p1": 1.0, "p3": 4.0}) == pytest.approx(9.0)
+
+
+def test_a_record_that_cannot_identify_anything_is_said_so():
+    """Issue 15: all-zero data returned alpha 0, b1 0 with exit 0 and no word."""
+    model = load_system("dae_lag")
+    data = model.simulate(seed=0)
+    for d in (data.outputs, data.inputs):
+        for k in d:
+            d[k] = np.zeros_like(d[k])
+    r = fit_model(model, data, config=FitConfig(**QUICK))
+    text = " ".join(r.warnings)
+    assert "carries no excitation" in text
+    assert "bound" in text or "not determined" in text or "poorly determined" in text
+
+
+def test_a_short_record_gets_poorly_determined_warnings():
+    model = load_system("sir_scaled")
+    data = model.simulate(seed=0)
+    keep = slice(0, 40)
+    data.t = data.t[keep]
+    data.outputs = {k: v[keep] for k, v in data.outputs.items()}
+    data.inputs = {k: v[keep] for k, v in data.inputs.items()}
+    data.jump_times = {}
+    r = fit_model(model, data, config=FitConfig(**QUICK))
+    assert any("poorly determined" in w or "not determined" in w for w in r.warnings), r.warnings
