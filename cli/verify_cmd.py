@@ -8,10 +8,6 @@ import click
 from rpinn.cli.options import POSITIVE
 
 
-def _fmt(x: float) -> str:
-    return f"{x:.10g}"
-
-
 @click.command()
 @click.argument("system")
 @click.option("--arr", "relation", required=True,
@@ -37,25 +33,6 @@ def verify(system, relation, budget_seconds, seed, points):
 
     model = load_system(system)
     verdict = run(model, relation, budget=Budget(seconds=budget_seconds), seed=seed, points=points)
-    n_io = len(verdict.io_equations)
-    if verdict.holds:
-        click.echo(f"holds: {relation} on every trajectory of {model.name}")
-        click.echo(f"  relation: {verdict.relation} = 0")
-        click.echo(f"  exact: reduces to zero modulo the characteristic set of the whole model "
-                   f"({n_io} input-output equation{'s' if n_io != 1 else ''})")
-        if verdict.residuals:
-            click.echo(f"  numeric: vanishes at {len(verdict.residuals)} sampled trajectory points "
-                       f"(largest relative residual {max(verdict.residuals):.1e})")
-        for note in verdict.notes:
-            click.echo(f"  note: {note}")
-        return
-    n_terms = len(verdict.remainder.as_ordered_terms())
-    click.echo(f"does not hold: {relation} is not a consequence of {model.name}")
-    click.echo(f"  relation: {verdict.relation} = 0")
-    click.echo(f"  exact: non-zero remainder ({n_terms} term{'s' if n_terms != 1 else ''}) modulo the "
-               f"characteristic set of the whole model ({n_io} input-output equation{'s' if n_io != 1 else ''})")
-    click.echo("  numeric: relative residuals " + ", ".join(f"{r:.3g}" for r in verdict.residuals))
-    click.echo(f"  witness (a point of a model trajectory; the relation is {_fmt(verdict.witness_value)} there):")
-    for name, value in verdict.witness.items():
-        click.echo(f"    {name} = {_fmt(value)}")
-    sys.exit(1)
+    click.echo(verdict.to_text(relation, model.name), nl=False)
+    if not verdict.holds:
+        sys.exit(1)

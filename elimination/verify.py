@@ -58,6 +58,28 @@ class Verdict:
     witness_value: float | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
 
+    def to_text(self, text: str, system: str) -> str:
+        """The ``rpinn verify`` report of the relation ``text`` on the model ``system``."""
+        fmt = lambda x: f"{x:.10g}"
+        n_io = len(self.io_equations)
+        io = f"{n_io} input-output equation{'s' if n_io != 1 else ''}"
+        if self.holds:
+            lines = [f"holds: {text} on every trajectory of {system}", f"  relation: {self.relation} = 0",
+                     f"  exact: reduces to zero modulo the characteristic set of the whole model ({io})"]
+            if self.residuals:
+                lines.append(f"  numeric: vanishes at {len(self.residuals)} sampled trajectory points "
+                             f"(largest relative residual {max(self.residuals):.1e})")
+            lines += [f"  note: {note}" for note in self.notes]
+            return "\n".join(lines) + "\n"
+        n_terms = len(self.remainder.as_ordered_terms())
+        lines = [f"does not hold: {text} is not a consequence of {system}", f"  relation: {self.relation} = 0",
+                 f"  exact: non-zero remainder ({n_terms} term{'s' if n_terms != 1 else ''}) modulo the "
+                 f"characteristic set of the whole model ({io})",
+                 "  numeric: relative residuals " + ", ".join(f"{r:.3g}" for r in self.residuals),
+                 f"  witness (a point of a model trajectory; the relation is {fmt(self.witness_value)} there):"]
+        lines += [f"    {name} = {fmt(value)}" for name, value in self.witness.items()]
+        return "\n".join(lines) + "\n"
+
 
 def parse(model: Model, text: str, *, where: str = "--arr") -> sp.Expr:
     """Parse a user relation, with fixes that speak of relations, not model files."""

@@ -179,6 +179,53 @@ class StructureReport:
         """Single-fault isolability: detectable fault -> the faults it cannot be isolated from."""
         return {f: list(v) for f, v in self.faults.not_isolable.items()} if self.faults else {}
 
+    def to_text(self) -> str:
+        """The ``rpinn structure`` text: DM parts, redundancy, MSOs with their orders, fault isolability."""
+        report = self
+        dm = report.dm
+        lines = [f"system: {report.system}",
+                 f"equations: {len(report.equations)}   unknowns: {len(report.unknowns)}   "
+                 f"known signals: {', '.join(report.known_signals) or '-'}", "",
+                 "Dulmage-Mendelsohn decomposition"]
+        for label, eqs, vs in (("over-determined ", dm.over_equations, dm.over_variables),
+                               ("just-determined ", dm.just_equations, dm.just_variables),
+                               ("under-determined", dm.under_equations, dm.under_variables)):
+            lines.append(f"  {label}  equations: {', '.join(eqs) or '-'}")
+            lines.append(f"  {' ' * len(label)}  unknowns:  {', '.join(vs) or '-'}")
+        lines.append("")
+        lines.append(f"structural redundancy: {report.redundancy}")
+        if not report.msos:
+            lines.append("no redundancy: the model has no over-determined part, so no ARR (and no MSO) exists; "
+                         "add sensors (outputs) to obtain redundancy")
+            if report.faults is not None:
+                lines.append(f"undetectable faults: {', '.join(report.faults.undetectable)}")
+            return "\n".join(lines) + "\n"
+        lines.append(f"MSO sets: {len(report.msos)}")
+        for m in report.msos:
+            diffs = {e: k for e, k in m.plan.equation_orders.items() if k}
+            lines.append(f"  {m.name}: {{{', '.join(m.equations)}}}")
+            lines.append(f"    orders (highest derivative in the ARR): {_orders_text(m.plan.signal_orders)}")
+            lines.append(f"    differentiations: {_orders_text(diffs)}")
+            lines.append(f"    parameters: {', '.join(m.parameters) or '-'}   faults: {', '.join(m.faults) or '-'}")
+        if report.faults is not None:
+            fa = report.faults
+            names = [m.name for m in report.msos]
+            faults = list(fa.signature)
+            width = max(len(f) for f in faults)
+            lines += ["", "fault signature (X: the MSO's residual responds to the fault)",
+                      " " * (width + 2) + " ".join(f"{n:>5}" for n in names)]
+            for f in faults:
+                lines.append(f"  {f:<{width}}" + " ".join(f"{'X' if n in fa.signature[f] else '.':>5}" for n in names))
+            lines.append("")
+            lines.append(f"detectable faults: {', '.join(fa.detectable) or '-'}")
+            if fa.undetectable:
+                lines.append(f"undetectable faults: {', '.join(fa.undetectable)}")
+            lines.append("single-fault isolability:")
+            for f in fa.detectable:
+                rest = fa.not_isolable[f]
+                lines.append(f"  {f}: " + (f"not isolable from {', '.join(rest)}" if rest else "isolable from every other fault"))
+        return "\n".join(lines) + "\n"
+
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
             "system": self.system,
@@ -201,6 +248,10 @@ class StructureReport:
             out["undetectable"] = list(self.faults.undetectable)
             out["isolability"] = self.isolability
         return out
+
+
+def _orders_text(orders: dict[str, int]) -> str:
+    return ", ".join(f"{k}:{v}" for k, v in orders.items()) or "-"
 
 
 def analyse(model, budget=None) -> StructureReport:
