@@ -105,7 +105,8 @@ def _segment_jumps(t, signals, roles, given) -> list[float]:
 
     inside = lambda j: t[0] < j <= t[-1]
     kept = sorted({round(j, 12) for n in signals if roles.get(n) == "input" for j in found(n) if inside(j)})
-    candidates = sorted({round(j, 12) for n in signals if roles.get(n) == "output" for j in found(n) if inside(j)})
+    candidates = sorted({round(j, 12) for n in signals if roles.get(n) == "output" for j in found(n)
+                         if inside(j) and (given is not None and n in given or _sharp(t, signals[n], j))})
     if candidates:
         pos = lambda j: int(np.searchsorted(t, j))          # first sample of the new segment (as segment_ids)
         marks = [0, len(t)] + [pos(j) for j in kept]
@@ -182,6 +183,18 @@ def windows(t: np.ndarray, signals: dict[str, np.ndarray], boundaries: list[floa
                 cuts.append(float(t[cut]))
                 last = cut
     return cuts
+
+
+def _sharp(t, x, tj, *, reach: int = 3, share: float = 0.8) -> bool:
+    """Whether the change of ``x`` at ``tj`` is a step (one increment carries at least ``share`` of the
+    change over ``reach`` samples on either side) rather than the steep flank of a fast but
+    continuous transient (a relaxation oscillator's upstroke spans several samples)."""
+    k = int(np.searchsorted(t, tj))
+    if k <= 0 or k >= len(x):
+        return False
+    lo, hi = max(0, k - 1 - reach), min(len(x) - 1, k + reach)
+    total = abs(float(x[hi]) - float(x[lo]))
+    return total > 0 and abs(float(x[k]) - float(x[k - 1])) >= share * total
 
 
 def from_data(data: Any, names: Iterable[str], *, roles: dict[str, str], segment: bool = True,

@@ -94,3 +94,14 @@ def test_a_flat_noisy_input_piece_has_no_turning_points_on_the_record_scale():
     u = np.where(t < 0.5, 1.0, 3.0) + 1e-3 * np.random.default_rng(1).standard_normal(t.size)
     s = from_data(_data(t, {"u": u}, {}), ["u"], roles=ROLES)
     assert s.jumps == [0.5] and s.windows == []
+
+
+def test_a_steep_continuous_flank_is_not_an_output_jump():
+    """A relaxation oscillator's upstroke (FitzHugh-Nagumo's v rises by ~3 within a few samples) is
+    detected by the increment test but is continuous: it must not cut the record; a real step does."""
+    t = np.linspace(0, 10, 1001)
+    flank = np.tanh((t - 5.0) / 0.02)                    # a rise over ~4 samples
+    step = np.where(t >= 5.0, 1.0, -1.0)
+    noise = 1e-3 * np.random.default_rng(2).standard_normal(t.size)
+    assert from_data(_data(t, {}, {"y": flank + noise}), ["y"], roles={"y": "output"}).jumps == []
+    assert from_data(_data(t, {}, {"y": step + noise}), ["y"], roles={"y": "output"}).jumps == [5.0]
