@@ -78,7 +78,8 @@ def fit_model(source: Any, data: Any = None, config: FitConfig | str | os.PathLi
     bundle = source if isinstance(source, ArrBundle) else source.derive()
     data = _data(source, bundle, data, seed)
     result = fit(bundle, data, config, progress=progress)
-    refine_result(result, source, data, mode=refine, seconds=refine_seconds)
+    guesses = {p["name"]: float(p["guess"]) for p in bundle.parameters if p.get("guess") is not None}
+    refine_result(result, source, data, mode=refine, seconds=refine_seconds, guesses=guesses)
     return data_warnings(result, bundle)
 
 

@@ -58,9 +58,17 @@ def _fmt_rms(rms: Mapping[str, float]) -> str:
     return ", ".join(f"{k} {v:.3g}" for k, v in rms.items() if v is not None) or "-"
 
 
+def _worst(rms: Mapping[str, float]) -> float:
+    return max((v for v in rms.values() if v is not None and math.isfinite(v)), default=math.inf)
+
+
 def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-error",
-           seconds: float = 30.0) -> FitResult:
-    """Refine ``result`` in place by output error on ``source``'s simulator (see the module docstring)."""
+           seconds: float = 30.0, guesses: Mapping[str, float] | None = None) -> FitResult:
+    """Refine ``result`` in place by output error on ``source``'s simulator (see the module docstring).
+
+    ``guesses`` (the bundle's parameter guesses): a second start, tried only when the refinement
+    from the R-PINN estimates leaves an output residual above :data:`MISMATCH_RMS` noise levels;
+    the lower output error wins and ``refinement.started_from`` says which."""
     result.rpinn_estimates = dict(result.estimates)
     if mode == "none":
         result.reported, result.reason = "rpinn", "refinement switched off (refine = none)"
@@ -76,12 +84,20 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
     try:
         base = source.refine(data, start, free=(), seconds=seconds / 3)
         ref = source.refine(data, start, seconds=seconds)
+        origin = "the R-PINN estimates"
+        if _worst(ref.rms) > MISMATCH_RMS and guesses:
+            # the R-PINN start may lie outside the output-error minimum's basin (e.g. a relation of
+            # high order whose derivatives the networks give poorly): try the model's guesses too
+            alt = source.refine(data, guesses, seconds=seconds)
+            if math.isfinite(alt.cost) and (not math.isfinite(ref.cost) or alt.cost < ref.cost):
+                ref, origin = alt, "the model's guesses (from the R-PINN estimates it stayed far above the noise)"
     except RpinnError as exc:
         result.reported = "rpinn"
         result.reason = f"the output-error refinement failed ({exc.what})"
         result.warnings.append(result.reason + ": reporting the R-PINN estimates")
         return result
     info = ref.to_dict()
+    info["started_from"] = origin
     info["rpinn_cost"], info["rpinn_rms"] = _clean(base.cost), {k: _clean(v) for k, v in base.rms.items()}
     result.refinement = info
     better = math.isfinite(ref.cost) and (not math.isfinite(base.cost) or ref.cost <= base.cost)
@@ -92,7 +108,8 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
         result.covariance_pseudo = {k: dict(row) for k, row in getattr(ref, "covariance_pseudo", {}).items()}
         result.reported = "output-error"
         result.reason = (f"the refined fit explains the data better: output RMS {_fmt_rms(base.rms)} -> "
-                         f"{_fmt_rms(ref.rms)} noise levels" + ("" if ref.success else f" ({ref.message})"))
+                         f"{_fmt_rms(ref.rms)} noise levels" + ("" if ref.success else f" ({ref.message})")
+                         + ("" if origin == "the R-PINN estimates" else f"; refined from {origin}"))
         rms = ref.rms
     else:
         result.reported = "rpinn"

@@ -146,3 +146,31 @@ def test_a_short_record_gets_poorly_determined_warnings():
     data.jump_times = {}
     r = fit_model(model, data, config=FitConfig(**QUICK))
     assert any("poorly determined" in w or "not determined" in w for w in r.warnings), r.warnings
+
+
+class _FakeModel:
+    """A duck-typed model whose output-error minimum is at a = 2, reached only from starts a > 1."""
+
+    def refine(self, data, start, free=None, seconds=30.0):
+        from types import SimpleNamespace
+        a0 = start["a"]
+        a = a0 if free == () else (2.0 if a0 > 1.0 else 0.1)       # a local minimum below 1
+        cost = 0.5 * 400 * (1.0 + (a - 2.0) ** 2 * 100)
+        rms = {"y": (2 * cost / 400) ** 0.5}
+        return SimpleNamespace(estimates={"a": a, "b": 1.0}, std_errors={"a": 0.01, "b": 0.01}, covariance={},
+                               covariance_pseudo={}, rms=rms, cost=cost, success=True, message="ok", at_bounds=(),
+                               to_dict=lambda: {"rms": rms, "cost": cost, "success": True})
+
+
+def test_a_bad_rpinn_start_falls_back_on_the_guesses():
+    from rpinn.learning.refinement import refine
+    from rpinn.learning.result import FitResult
+    r = FitResult(method="rpinn", estimates={"a": 0.5, "b": 1.0}, true={"a": 2.0}, seconds=0, epochs=0,
+                  history={}, config={})
+    refine(r, _FakeModel(), None, guesses={"a": 1.5, "b": 1.0})
+    assert r.estimates["a"] == 2.0 and "model's guesses" in r.refinement["started_from"]
+    assert r.rpinn_estimates["a"] == 0.5 and r.reported == "output-error"
+    good = FitResult(method="rpinn", estimates={"a": 1.9, "b": 1.0}, true={"a": 2.0}, seconds=0, epochs=0,
+                     history={}, config={})
+    refine(good, _FakeModel(), None, guesses={"a": 0.5, "b": 1.0})
+    assert good.refinement["started_from"] == "the R-PINN estimates" and good.estimates["a"] == 2.0
