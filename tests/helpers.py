@@ -16,6 +16,18 @@ from rpinn.elimination.methods import REGISTRY
 from rpinn.systems import bundled, load
 
 ROOT = Path(__file__).resolve().parents[1]
+
+#: a one-state model as text, the base that hostile-input tests mutate (line numbers matter to them:
+#: ``constants`` is line 5, ``equations`` line 7, ``e1`` line 8)
+TOY_MODEL_TEXT = """name: toy
+states: [x]
+inputs: [u]
+outputs: {y: x}
+constants: {c: 2}
+parameters: [a]
+equations:
+  e1: der(x) = -a*x + u
+"""
 GOLDEN = ROOT / "tests" / "golden"
 ALL_METHODS = tuple(sorted(REGISTRY))
 ALL_SYSTEMS = tuple(bundled())

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from helpers import load_system
+from helpers import TOY_MODEL_TEXT, load_system
 from rpinn.elimination.arr import RpinnError, load_data
 from rpinn.elimination.budget import Budget
 from rpinn.elimination.expressions import Scope, parse_equation, parse_expression
@@ -21,15 +21,7 @@ EXAMPLES = int(os.environ.get("RPINN_FUZZ_EXAMPLES", "100"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                        HealthCheck.too_slow])
 
-BASE = """name: toy
-states: [x]
-inputs: [u]
-outputs: {y: x}
-constants: {c: 2}
-parameters: [a]
-equations:
-  e1: der(x) = -a*x + u
-"""
+BASE = TOY_MODEL_TEXT
 TOKENS = ["x", "u", "y", "a", "c", "z", "der", "(", ")", ",", "+", "-", "*", "/", "^", "**", "=", " ", "0", "1",
           "2.5", "1e400", "sqrt", "exp", "e1", ":", "\n", "  ", "[", "]", "{", "}", "'", "#", "&a", "*a", "!!int",
           "<<", "\t", "\x00", "é", "nan", "inf"]

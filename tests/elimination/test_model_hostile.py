@@ -3,19 +3,12 @@ from __future__ import annotations
 
 import pytest
 
+from helpers import TOY_MODEL_TEXT
 from rpinn.elimination.arr import ModelError
 from rpinn.elimination.model import load_model
 from rpinn.systems import resolve
 
-BASE = """name: toy
-states: [x]
-inputs: [u]
-outputs: {y: x}
-constants: {c: 2}
-parameters: [a]
-equations:
-  e1: der(x) = -a*x + u
-"""
+BASE = TOY_MODEL_TEXT
 
 
 def error(text: str) -> str:
