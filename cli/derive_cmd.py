@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import click
 
-from rpinn.cli.options import POSITIVE
+from rpinn.cli.options import POSITIVE, no_cache_option
 
-from rpinn.elimination.methods import REGISTRY
+from rpinn.elimination.methods import REGISTRY, Budget
 
 
 @click.command()
@@ -21,21 +21,33 @@ from rpinn.elimination.methods import REGISTRY
               help="Write to this file instead of stdout.")
 @click.option("--budget-seconds", type=POSITIVE, default=60.0, show_default=True,
               help="Time budget per MSO.")
+@click.option("--max-terms", type=click.IntRange(min=1), default=Budget().max_terms, show_default=True,
+              help="Largest intermediate polynomial (terms) per MSO.")
+@click.option("--max-order", type=click.IntRange(min=0), default=Budget().max_order, show_default=True,
+              help="Highest prolongation (differentiation) order of any equation.")
 @click.option("--check", is_flag=True, help="Verify every ARR numerically on random model trajectories.")
-def derive(system, method, msos, whole_model, fmt, output, budget_seconds, check):
-    """Derive ARRs of SYSTEM by eliminating its unmeasured variables."""
-    from rpinn.cli.options import load_system, write_output
-    from rpinn.elimination.derive import derive as run
-    from rpinn.elimination.methods import Budget
+@no_cache_option
+def derive(system, method, msos, whole_model, fmt, output, budget_seconds, max_terms, max_order, check, no_cache):
+    """Derive ARRs of SYSTEM by eliminating its unmeasured variables.
+
+    Each MSO is eliminated on its own, with the whole budget. When some MSOs
+    fail (budget exceeded, method refused) and others give an ARR, the ARRs
+    found are written, each failure is one `warning:` line on stderr (and in
+    the JSON bundle's `failures`), and the exit status is 0. When no ARR is
+    found the exit status is 1 and the error names every MSO's failure.
+    """
+    from rpinn.cli.options import derived, load_system, write_output
     from rpinn.elimination.arr import render
 
     model = load_system(system)
-    bundle = run(model, method, mso=list(msos) or None, whole_model=whole_model,
-                 budget=Budget(seconds=budget_seconds), check=check)
+    bundle = derived(model, method, no_cache=no_cache, mso=list(msos) or None, whole_model=whole_model,
+                     budget=Budget(seconds=budget_seconds, max_terms=max_terms, max_order=max_order), check=check)
     text = render(bundle, fmt)
     if check and fmt == "text":
         text += f"\ncheck: every ARR vanishes on random trajectories of {model.name} " \
                 f"and reacts to each of its parameters\n"
     write_output(text, output)
+    for f in bundle.failures:
+        click.echo(f"warning: {f['mso']} ({f['method']}): {f['error']}", err=True)
     if output:
         click.echo(f"wrote {len(bundle.arrs)} ARR(s) to {output}", err=True)

@@ -26,10 +26,12 @@ from rpinn.elimination.arr.fleet import is_many
                    "(parameters and initial state; needs the model, not a bundle). result.json keeps both.")
 @O.fit_options
 @O.no_sidecar_option
+@O.no_cache_option
 @click.option("--results", "results_dir", type=click.Path(file_okay=False), default=None,
               help="Fleet: write <record>.result.json for every record into this folder.")
 @O.fleet_options
-def learn(system, data_path, seed, output, plots, refine, no_sidecar, results_dir, scheduler, workers, **fit_opts):
+def learn(system, data_path, seed, output, plots, refine, no_sidecar, no_cache, results_dir, scheduler, workers,
+          **fit_opts):
     """Learn the unknown parameters of SYSTEM from measured inputs and outputs.
 
     SYSTEM is a YAML model, a bundled name, or an ARR bundle (.json, from
@@ -43,11 +45,11 @@ def learn(system, data_path, seed, output, plots, refine, no_sidecar, results_di
     config = O.fit_config(seed=seed, **fit_opts)
     if data_path and is_many(data_path):
         from rpinn.learning.fleet import fit_fleet
-        return O.write_rows(fit_fleet(O.load_source(system), data_path, config, seed=seed, refine=refine,
+        return O.write_rows(fit_fleet(O.cached_source(O.load_source(system), no_cache), data_path, config, seed=seed, refine=refine,
                                       results_dir=results_dir, scheduler=scheduler, workers=workers), output)
     bar = ProgressBar(config.warmup_epochs + config.epochs)
     try:
-        source = O.load_source(system)
+        source = O.cached_source(O.load_source(system), no_cache)
         result = fit_model(source, O.data_for(source, data_path, no_sidecar), config, seed=seed, progress=bar,
                            refine=refine)
     except TrainingError as exc:

@@ -102,6 +102,45 @@ def load_source(system: str):
     return load_system(system)
 
 
+# -- derivation through the cache ------------------------------------------------------------------
+
+no_cache_option = click.option("--no-cache", "no_cache", is_flag=True,
+                               help="Derive the ARRs afresh instead of reading the bundle cache ($RPINN_CACHE, "
+                                    "default ~/.cache/rpinn); the result is the same.")
+
+
+def derived(model, method=None, *, no_cache: bool = False, **options):
+    """``model.derive(method, **options)`` through the bundle cache (:mod:`rpinn.elimination.cache`)."""
+    from rpinn.elimination.cache import derive_cached
+    return derive_cached(model, method, cache=not no_cache, **options)
+
+
+class CachedModel:
+    """A model whose ``derive()`` goes through the bundle cache; everything else is the model's
+    (what ``rpinn learn`` hands to :func:`rpinn.learning.fit_model`, which duck-types models)."""
+
+    def __init__(self, model, no_cache: bool = False):
+        self._model, self._no_cache = model, no_cache
+
+    def derive(self, method=None, **options):
+        return derived(self._model, method, no_cache=self._no_cache, **options)
+
+    def __getattr__(self, name):
+        return getattr(self.__dict__["_model"], name)
+
+    def __getstate__(self):
+        return self.__dict__
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+
+def cached_source(source, no_cache: bool = False):
+    """``source`` (from :func:`load_source`) with its derivation through the cache: a bundle as it is."""
+    from rpinn.elimination.arr import ArrBundle
+    return source if isinstance(source, ArrBundle) else CachedModel(source, no_cache)
+
+
 # -- residuals and export ------------------------------------------------------------------------
 
 def split_names(values) -> list[str] | None:
@@ -124,7 +163,7 @@ def parse_params(pairs, params_path) -> dict[str, float]:
     return out
 
 
-def bundle_of(model, bundle_path: str | None, method: str | None):
+def bundle_of(model, bundle_path: str | None, method: str | None, no_cache: bool = False):
     """The ARR bundle: read from ``--bundle`` (and checked against the model) or derived from the model."""
     from rpinn.elimination.arr import ArrBundle
     if bundle_path:
@@ -134,17 +173,18 @@ def bundle_of(model, bundle_path: str | None, method: str | None):
                               file=bundle_path, fix="derive the bundle from this model")
         return bundle
     try:
-        return model.derive(method)
+        return derived(model, method, no_cache=no_cache)
     except ImportError:
         raise FormatError("ARR derivation is not available in this installation", where="--bundle",
                           fix="pass --bundle FILE written by `rpinn derive --format json`") from None
 
 
-def generator(model, *, bundle_path, method, arrs, param, params_path, differentiator, window, degree, **_rule):
+def generator(model, *, bundle_path, method, arrs, param, params_path, differentiator, window, degree,
+              no_cache=False, **_rule):
     """The residual generator the FDI options describe (the threshold rule options are ignored here)."""
     from rpinn.elimination.fdi.differentiators import make_differentiator
     from rpinn.elimination.fdi.residuals import ResidualGenerator
-    bundle = bundle_of(model, bundle_path, method)
+    bundle = bundle_of(model, bundle_path, method, no_cache)
     opts = {}
     if differentiator == "savgol":
         opts = {"window": window, "degree": degree}
@@ -167,6 +207,7 @@ def fdi_options(fn):
         click.option("--bundle", "bundle_path", type=click.Path(dir_okay=False), default=None,
                      help="ARR bundle JSON (`rpinn derive --format json`); default: derive from SYSTEM."),
         click.option("--method", default=None, help="Elimination method when deriving (default: rpinn's default)."),
+        no_cache_option,
         click.option("--arrs", multiple=True, help="ARRs to use (repeat or comma-separate; default all)."),
         click.option("--param", multiple=True, help="Parameter value NAME=VALUE (repeatable)."),
         click.option("--params", "params_path", type=click.Path(dir_okay=False), default=None,

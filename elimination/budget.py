@@ -44,8 +44,8 @@ __all__ = ["Budget", "Clock", "budget_exceeded", "time_limit", "bounded"]
 #: the fix offered for each exhausted resource (``budget_exceeded``'s ``resource``)
 FIXES = {
     "seconds": "raise it with --budget-seconds, or try another --method",
-    "terms": "raise the expression budget, or try another --method",
-    "order": "raise the order budget if the model really needs it",
+    "terms": "raise it with --max-terms, or try another --method",
+    "order": "raise it with --max-order if the model really needs it",
 }
 
 

@@ -12,7 +12,7 @@ from typing import Sequence
 
 
 from . import arr as A
-from .arr import EliminationError, StructuralError
+from .arr import BudgetExceededError, EliminationError, StructuralError
 from .bridge import arr_of, model_section, parameter_section, signal_section
 from .budget import Budget
 from .methods import EliminationMethod, EliminationProblem
@@ -52,8 +52,18 @@ def derive(model: Model | str | Path, method: str | EliminationMethod | None = N
     ArrBundle
         Deterministic: the same input gives byte-identical ``to_json()``.
 
+    Raises
+    ------
+    EliminationError
+        When no MSO gave an ARR (a :class:`BudgetExceededError` when every MSO ran out of
+        budget); the message names every MSO's failure and the options that could help.
+
     Notes
     -----
+    Each MSO is eliminated on its own, with the whole ``budget``: when some MSOs fail
+    (budget exceeded, method refused) and others give an ARR, the bundle holds the ARRs
+    found and, in ``failures``, one ``{"mso", "method", "error"}`` per MSO that failed.
+
     When a method returns several generators for one MSO, the smallest
     (lowest total signal order, then highest order, then fewest terms) is the
     MSO's ARR.
@@ -63,6 +73,8 @@ def derive(model: Model | str | Path, method: str | EliminationMethod | None = N
         model = load(model)
     chosen = method_named(method, whole_model=whole_model)
     arrs: list[A.Arr] = []
+    failures: list[dict[str, str]] = []
+    errors: list[EliminationError] = []
     if whole_model:
         if mso is not None:
             raise StructuralError("--mso and --whole-model exclude each other", where="derive",
@@ -88,23 +100,28 @@ def derive(model: Model | str | Path, method: str | EliminationMethod | None = N
         if not msos:
             raise StructuralError("the model has no MSO set: no analytical redundancy", file=model.path,
                                   where="structure", fix="measure more outputs, or check the model equations")
-        for m in msos:
+        for m in msos:  # each MSO its own job with its own budget: one failure does not hide the others
             problem = EliminationProblem(model, m.name, tuple(m.equations), m.plan)
             try:
                 rels = chosen.eliminate(problem, budget)
-            except EliminationError as exc:
+                if not rels:
+                    raise EliminationError(f"{chosen.name} returned no relation", where=m.name,
+                                           fix="try another --method")
+            except EliminationError as exc:  # BudgetExceededError included
                 if model.path and not exc.file:
                     exc.with_file(model.path)
-                raise
-            if not rels:
-                raise EliminationError(f"{chosen.name} returned no relation", where=m.name,
-                                       fix="try another --method")
+                errors.append(exc)
+                failures.append({"mso": m.name, "method": chosen.name, "error": _reason(exc)})
+                continue
             rel = min(rels, key=lambda r: relation_size(r, model))
             arrs.append(arr_of(model, "ARR" + m.name[3:] if m.name.startswith("MSO") else f"ARR_{m.name}",
                              rel, m.equations, m.faults, m.name))
+        if not arrs:
+            raise _nothing_found(model, chosen.name, failures, errors)
     bundle = A.ArrBundle(system=model.name, method=chosen.name, signals=signal_section(model),
                          parameters=parameter_section(model), constants={k: float(v) for k, v in model.constants.items()},
-                         arrs=arrs, model=model_section(model), provenance=chosen.provenance())
+                         arrs=arrs, model=model_section(model), provenance=chosen.provenance(),
+                         failures=failures)
     if mso is None and not whole_model:  # never fails the derivation: {"error": ...} instead
         from .identifiability import attach
         bundle.identifiability = attach(model, bundle)
@@ -118,3 +135,21 @@ def derive(model: Model | str | Path, method: str | EliminationMethod | None = N
                                        where=f"{chosen.name} result",
                                        fix="this is a bug in rpinn; please report it with the model")
     return bundle
+
+
+def _reason(exc: EliminationError) -> str:
+    """Why an MSO failed, in one line, without the file and the place (the failure names them)."""
+    return f"{exc.what} — {exc.fix}" if exc.fix else exc.what
+
+
+def _nothing_found(model: Model, method: str, failures: list[dict[str, str]],
+                   errors: list[EliminationError]) -> EliminationError:
+    """The error of a derivation in which no MSO gave an ARR: every MSO's failure, and what could help."""
+    if len(errors) == 1:
+        return errors[0]
+    budget_only = all(isinstance(e, BudgetExceededError) for e in errors)
+    whats = "; ".join(f"{f['mso']}: {e.what}" for f, e in zip(failures, errors))
+    fixes = list(dict.fromkeys(e.fix for e in errors if e.fix))
+    fixes.append("the whole model (--whole-model) may succeed where its MSOs do not")
+    cls = BudgetExceededError if budget_only else EliminationError
+    return cls(f"no MSO gave an ARR ({whats})", file=model.path, where=method, fix="; ".join(fixes))

@@ -38,7 +38,7 @@ def run(args: list[str], seed: str) -> bytes:
 
 
 @pytest.mark.parametrize("args", [
-    ["derive", "friction", "--format", "json"],
+    ["derive", "friction", "--format", "json", "--no-cache"],  # a cache hit would hide a difference
     ["verify", "dc_motor", "--arr", "yT - yi", "--seed", "0"],
 ], ids=["derive", "verify"])
 def test_command_output_is_independent_of_the_hash_seed(args):

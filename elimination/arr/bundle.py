@@ -66,6 +66,8 @@ class ArrBundle:
     #: structural identifiability of the parameters (``rpinn.elimination.identifiability``), or
     #: ``{"error": ...}`` when it could not be computed; None when not computed
     identifiability: dict[str, Any] | None = None
+    #: the MSOs that gave no ARR: ``{"mso": NAME, "method": NAME, "error": WHY}`` each (empty: none failed)
+    failures: list[dict[str, str]] = field(default_factory=list)
 
     def signal_names(self, role: str | None = None) -> list[str]:
         return [s["name"] for s in self.signals if role is None or s["role"] == role]
@@ -86,6 +88,8 @@ class ArrBundle:
             d["model"] = self.model
         if self.identifiability is not None:
             d["identifiability"] = self.identifiability
+        if self.failures:
+            d["failures"] = [dict(f) for f in self.failures]
         return d
 
     def to_json(self) -> str:
@@ -100,7 +104,8 @@ class ArrBundle:
                     text=a.get("text", "")) for a in d["arrs"]]
         return cls(system=d["system"], method=d["method"], signals=list(d["signals"]),
                    parameters=list(d["parameters"]), constants=dict(d["constants"]), arrs=arrs,
-                   model=d.get("model"), provenance=d.get("provenance"), identifiability=d.get("identifiability"))
+                   model=d.get("model"), provenance=d.get("provenance"), identifiability=d.get("identifiability"),
+                   failures=[dict(f) for f in d.get("failures", [])])
 
     @classmethod
     def from_json(cls, text: str, *, file: str | None = None) -> "ArrBundle":
@@ -180,6 +185,12 @@ def validate_bundle(d: Any) -> None:
             if not isinstance(v, dict) or v.get("status") not in ("globally", "locally", "non"):
                 raise FormatError(f"bad identifiability status for {name!r}", where=f"identifiability.{name}",
                                   fix="status is globally, locally or non")
+    failures = d.get("failures", [])
+    if not isinstance(failures, list) or not all(
+            isinstance(f, dict) and all(isinstance(f.get(k), str) for k in ("mso", "method", "error"))
+            for f in failures):
+        raise FormatError("bad failures (want a list of {mso, method, error}, all strings)",
+                          where="failures", fix="regenerate the bundle")
     prov = d.get("provenance")
     if prov is not None and (not isinstance(prov, dict) or prov.get("method") != d["method"]
                              or not isinstance(prov.get("options"), dict)):

@@ -204,7 +204,7 @@ def find_msos(structure: Structure, equations: Iterable[str] | None = None, *,
         if seconds is not None and time.perf_counter() - start > seconds:
             raise BudgetExceededError(f"MSO enumeration exceeded its time budget of {seconds:g} s "
                                       f"({len(found)} MSOs found so far)", where="structural analysis",
-                                      fix="raise the time budget, or analyse a smaller sub-model")
+                                      fix="raise it with --budget-seconds, or analyse a smaller sub-model")
 
     def recurse(s: _Lumped, removable: list[bool], matching: dict[int, int] | None):
         check()

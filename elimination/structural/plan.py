@@ -168,13 +168,13 @@ def differentiation_plan(ds: DifferentialStructure, equations: Sequence[str], *,
     for k in range(max_order + 1):
         if out_of_time():
             raise BudgetExceededError(f"the differentiation plan search exceeded {seconds:g} s", where=where,
-                                      fix="raise the time budget")
+                                      fix="raise it with --budget-seconds")
         if feasible((k,) * n):
             uniform = k
             break
     if uniform is None:
         raise BudgetExceededError(f"no differentiation plan with at most {max_order} derivatives of each equation",
-                                  where=where, fix="raise the prolongation order budget (max_order)")
+                                  where=where, fix="raise it with --max-order")
     # 2. lower each order as far as it goes; one pass gives a minimal element (monotonicity)
     forward = _descend(feasible, (uniform,) * n, range(n))
     backward = _descend(feasible, (uniform,) * n, range(n - 1, -1, -1))

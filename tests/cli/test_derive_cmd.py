@@ -62,3 +62,57 @@ def test_errors_are_one_line(capsys, args, needle):
     assert info.value.code == 1
     err = capsys.readouterr().err
     assert err.startswith("error: ") and needle in err and "Traceback" not in err
+
+
+# -- issue 13: per-MSO failures, budgets on the command line, the cache ---------------------------------
+
+def test_a_failing_mso_is_a_warning_and_the_others_are_written(capsys, tmp_path):
+    out = tmp_path / "b.json"
+    with pytest.raises(SystemExit) as info:
+        main(["derive", "dc_motor", "--method", "groebner", "--max-terms", "5", "--format", "json", "-o", str(out)])
+    assert info.value.code == 0
+    err = capsys.readouterr().err
+    [warning] = [line for line in err.splitlines() if line.startswith("warning:")]
+    assert warning.startswith("warning: MSO1 (groebner): expression size budget exceeded") and "--max-terms" in warning
+    b = ArrBundle.read(out)
+    assert [a.mso for a in b.arrs] == ["MSO2", "MSO3"] and [f["mso"] for f in b.failures] == ["MSO1"]
+
+
+def test_no_arr_at_all_is_exit_status_1(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["derive", "dc_motor", "--method", "groebner", "--max-terms", "2"])
+    assert info.value.code == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "no MSO gave an ARR" in err and err.count("\n") == 1
+
+
+def test_max_order_is_a_budget(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["derive", "friction_linear", "--mso", "MSO1", "--max-order", "1"])
+    assert info.value.code == 1
+    assert "--max-order" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args", [["--max-terms", "0"], ["--max-terms", "x"], ["--max-order", "-1"],
+                                  ["--budget-seconds", "0"]])
+def test_budget_options_are_validated(args):
+    r = run("dc_motor", *args)
+    assert r.exit_code == 2 and "Invalid value" in r.output
+
+
+def test_help_states_the_exit_statuses_and_the_budgets():
+    r = CliRunner().invoke(cli, ["derive", "--help"])
+    text = " ".join(r.output.split())
+    assert "exit status is 0" in text and "exit status is 1" in text
+    assert "--max-terms" in text and "--max-order" in text and "--no-cache" in text
+
+
+def test_the_cache_never_changes_the_output(tmp_path, monkeypatch):
+    monkeypatch.setenv("RPINN_CACHE", str(tmp_path / "cache"))
+    outs = []
+    for extra in ([], [], ["--no-cache"]):
+        r = run("two_compartment", "--format", "json", *extra)
+        assert r.exit_code == 0, r.output
+        outs.append(r.stdout)
+    assert outs[0] == outs[1] == outs[2]
+    assert len(list((tmp_path / "cache").glob("two_compartment-*.json"))) == 1

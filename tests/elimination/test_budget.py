@@ -56,13 +56,13 @@ def test_bounded_reports_a_failure():
 def test_budget_messages_share_one_builder():
     clock = Clock(Budget(seconds=1, max_order=2, max_terms=10), "ritt on MSO1")
     with pytest.raises(BudgetExceededError, match=r"^ritt on MSO1: expression size budget exceeded: 11 terms > 10 "
-                                                  r"during reduction — raise the expression budget"):
+                                                  r"during reduction — raise it with --max-terms"):
         clock.check_size(11, "reduction")
     with pytest.raises(BudgetExceededError, match=r"prolongation order budget exceeded: order 3 > 2 during x"):
         clock.check_order(3, "x")
     err = budget_exceeded("order", where="w", detail=": y needed to order 9")
     assert err.what == "prolongation order budget exceeded: y needed to order 9"
-    assert err.fix == "raise the order budget if the model really needs it"
+    assert err.fix == "raise it with --max-order if the model really needs it"
     err = budget_exceeded("a degree is too large", where="w", fix="try ritt")
     assert (err.what, err.fix) == ("a degree is too large", "try ritt")
 

@@ -97,3 +97,49 @@ def test_check_flag_passes_on_true_arrs(linear):
 def test_model_by_name_or_path(bundle):
     from rpinn.systems import resolve
     assert derive(str(resolve("friction_linear"))).to_json() == bundle.to_json()
+
+
+# -- per-MSO independence (issue 13): dc_motor's MSO1 needs more than 5 terms, MSO2 and MSO3 do not ----
+
+def test_one_failing_mso_does_not_hide_the_others():
+    from rpinn.elimination.budget import Budget
+    b = derive(load("dc_motor"), "groebner", budget=Budget(max_terms=5))
+    assert [a.mso for a in b.arrs] == ["MSO2", "MSO3"]
+    assert b.arrs == [a for a in derive(load("dc_motor"), "groebner").arrs if a.mso != "MSO1"]
+    [f] = b.failures
+    assert (f["mso"], f["method"]) == ("MSO1", "groebner")
+    assert "expression size budget exceeded" in f["error"] and "--max-terms" in f["error"]
+    d = json.loads(b.to_json())
+    assert d["failures"] == [f]
+    again = ArrBundle.from_json(b.to_json())
+    assert again.failures == [f] and again.to_json() == b.to_json()
+
+
+def test_no_failures_key_when_every_mso_gives_its_arr(bundle):
+    assert bundle.failures == [] and "failures" not in json.loads(bundle.to_json())
+
+
+def test_every_mso_failing_raises_naming_each():
+    from rpinn.elimination.arr import BudgetExceededError
+    from rpinn.elimination.budget import Budget
+    with pytest.raises(BudgetExceededError) as info:
+        derive(load("dc_motor"), "groebner", budget=Budget(max_terms=2))
+    msg = str(info.value)
+    assert "no MSO gave an ARR" in msg and all(f"MSO{i}:" in msg for i in (1, 2, 3))
+    assert "--max-terms" in msg and "--whole-model" in msg
+
+
+def test_one_mso_asked_for_keeps_its_own_error():
+    from rpinn.elimination.arr import BudgetExceededError
+    from rpinn.elimination.budget import Budget
+    with pytest.raises(BudgetExceededError, match="groebner on MSO1: expression size budget exceeded"):
+        derive(load("dc_motor"), "groebner", mso="MSO1", budget=Budget(max_terms=5))
+
+
+@pytest.mark.parametrize("bad", [{"mso": "MSO1"}, "MSO1", {"mso": "MSO1", "method": "groebner", "error": 3}])
+def test_bad_failures_are_refused(bundle, bad):
+    from rpinn.elimination.arr import FormatError
+    d = json.loads(bundle.to_json())
+    d["failures"] = [bad]
+    with pytest.raises(FormatError, match="bad failures"):
+        ArrBundle.from_dict(d)
