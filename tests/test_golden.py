@@ -3,7 +3,8 @@
 The golden files were written by the code as it stood before the layout change of
 issue 12 (``tests/golden/<system>/<method>.json``); a restructuring must leave each
 relation identical up to a constant factor, with the same name, equations, orders,
-parameters and faults. Regenerate them only when a change of the relations is meant.
+parameters and faults. Regenerate them (``tests/golden/regenerate.py``) only when a change of the
+relations is meant.
 """
 from __future__ import annotations
 
