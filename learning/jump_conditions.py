@@ -104,28 +104,34 @@ class JumpConditions:
         """``(len(poly.rows), n_jumps)``: every relation's parameter-monomial coefficients integrated
         across every jump (zero for the relations whose condition is undefined)."""
         d = net.jets(self.t, None, self.order, engine)        # (order+1, S, 2, n_out)
-        left = lambda n, k, b: d[k, b, 1, self.index[n]]
-        right = lambda n, k, b: d[k, b + 1, 0, self.index[n]]
+        b = self._bounds_index(d.device)
+        left = d[:, :-1, 1, :][:, b]                          # (order+1, n_jumps, n_out): limits at each jump
+        right = d[:, 1:, 0, :][:, b]
         cols = []
         for t in self.terms:
             if t is None or t == "undefined":
                 cols.append(None)
                 continue
             _, (name, dd), others = t
-            vals = []
-            for b in self.bounds:
-                v = right(name, dd - 1, b) - left(name, dd - 1, b)
-                for (n, k), e in others:
-                    x = 0.5 * (left(n, k, b) + right(n, k, b))
-                    v = v * (x ** e if e > 1 else x)
-                vals.append(v)
-            cols.append(torch.stack(vals))
+            j = self.index[name]
+            v = right[dd - 1, :, j] - left[dd - 1, :, j]
+            for (n, k), e in others:
+                x = 0.5 * (left[k, :, self.index[n]] + right[k, :, self.index[n]])
+                v = v * (x ** e if e > 1 else x)
+            cols.append(v)
         zero = d.new_zeros(len(self.bounds))
         M = torch.stack([c if c is not None else zero for c in cols])          # (monos, n_jumps)
         C = self.poly.matrix(M)
         F = C @ M
-        mask = self.valid.to(F.device)[[i for i, _ in self.poly.rows]].to(F.dtype).unsqueeze(-1)
-        return F * mask / self.tau
+        if getattr(self, "_mask", None) is None or self._mask.dtype != F.dtype or self._mask.device != F.device:
+            rows = [i for i, _ in self.poly.rows]
+            self._mask = (self.valid[rows].to(F.dtype) / self.tau).to(F.device).unsqueeze(-1)
+        return F * self._mask
+
+    def _bounds_index(self, device) -> torch.Tensor:
+        if getattr(self, "_bidx", None) is None or self._bidx.device != device:
+            self._bidx = torch.as_tensor(self.bounds, dtype=torch.long, device=device)
+        return self._bidx
 
     def weights(self, like: torch.Tensor) -> torch.Tensor:
         """Weight of every jump condition (they sum to 1 per relation, as the collocation weights do)."""

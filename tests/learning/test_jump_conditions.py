@@ -45,9 +45,8 @@ def test_the_step_input_pk_model_gets_all_four_parameters_at_the_rpinn_stage():
     """Issue 11: 39-197 % off before (b only acts at the jumps); now every parameter is found by the
     R-PINN alone (no refinement)."""
     model = load_system("pk_two_step")
-    cfg = dict(hidden=(16, 16), warmup_epochs=20, warmup_lbfgs=200, lbfgs_iters=400, batch_size=256)
-    on = fit_model(model, config=FitConfig(**cfg), seed=0, refine="none")
-    errs = on.rel_errors()
-    assert all(e < 0.03 for e in errs.values()), on.table()
-    off = fit_model(model, config=FitConfig(**cfg, jump_conditions=False), seed=0, refine="none")
+    on = fit_model(model, config=FitConfig(seed=0), seed=0, refine="none")          # the default recipe
+    assert all(e < 0.02 for e in on.rel_errors().values()), on.table()
+    small = dict(hidden=(16, 16), warmup_epochs=20, warmup_lbfgs=300, lbfgs_iters=600, batch_size=256)
+    off = fit_model(model, config=FitConfig(**small, jump_conditions=False), seed=0, refine="none")
     assert max(off.rel_errors().values()) > 0.2        # without them the segments cannot tell b
