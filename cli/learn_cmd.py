@@ -9,7 +9,6 @@ import click
 
 from rpinn.cli import options as O
 from rpinn.elimination.arr import TrainingError
-from rpinn.learning.registry import REFINE_NAMES
 from rpinn.elimination.arr.fleet import is_many
 
 
@@ -21,7 +20,7 @@ from rpinn.elimination.arr.fleet import is_many
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the network and the simulation.")
 @O.output_option("Write result.json here.")
 @click.option("--plots", type=click.Path(file_okay=False), default=None, help="Write PNG figures to this folder.")
-@click.option("--refine", type=click.Choice(list(REFINE_NAMES)), default="output-error", show_default=True,
+@click.option("--refine", type=click.Choice(list(O.REFINE_NAMES)), default="output-error", show_default=True,
               help="After the R-PINN, refine by output-error least squares on the model's simulator "
                    "(parameters and initial state; needs the model, not a bundle). result.json keeps both.")
 @O.fit_options

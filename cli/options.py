@@ -11,7 +11,12 @@ from pathlib import Path
 import click
 
 from rpinn.elimination.arr import DataError, FormatError
-from rpinn.learning.registry import ENGINE_NAMES, METHOD_NAMES
+
+#: the learning side's registry names, as the CLI offers them without importing torch
+#: (``tests/cli/test_options.py`` checks them against ``METHODS``, ``ENGINES`` and ``REFINE_MODES``)
+METHOD_NAMES = ("rpinn", "state-pinn")
+ENGINE_NAMES = ("taylor", "autograd")
+REFINE_NAMES = ("output-error", "none")
 
 system_argument = click.argument("system")
 

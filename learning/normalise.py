@@ -42,7 +42,6 @@ from typing import Mapping
 
 import numpy as np
 import torch
-from scipy.optimize import least_squares
 
 from rpinn.elimination.arr import Node, jet_text
 
@@ -141,6 +140,7 @@ def reduced_solve(poly, normalisers: list[Normaliser], scales: list[float], F: t
     """
     if not used:
         return dict(start)
+    from scipy.optimize import least_squares     # here: importing rpinn.learning stays free of scipy.optimize
     with torch.no_grad():
         Fw = F.detach().reshape(F.shape[0], -1).double()
         w = weights.detach().reshape(-1).double()

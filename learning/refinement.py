@@ -29,10 +29,9 @@ from typing import Any, Mapping
 
 from rpinn.elimination.arr import ArrBundle, RpinnError, fold
 
-from .registry import REFINE_NAMES
 from .result import FitResult
 
-REFINE_MODES = REFINE_NAMES
+REFINE_MODES = ("output-error", "none")
 """``--refine`` choices: output-error least squares after the R-PINN (default), or none."""
 
 MISMATCH_RMS = 1.5

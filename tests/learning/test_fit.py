@@ -143,10 +143,12 @@ def test_import_does_not_load_sympy():
 
 
 def test_registries_hold_exactly_the_names_the_cli_offers():
+    from rpinn.cli.options import ENGINE_NAMES, METHOD_NAMES, REFINE_NAMES
     from rpinn.learning.derivatives import ENGINES
     from rpinn.learning.methods import METHODS
-    from rpinn.learning.registry import ENGINE_NAMES, METHOD_NAMES
+    from rpinn.learning.refinement import REFINE_MODES
     assert set(METHODS) == set(METHOD_NAMES) and set(ENGINES) == set(ENGINE_NAMES)
+    assert set(REFINE_MODES) == set(REFINE_NAMES)
 
 
 def test_config_is_frozen_validated_at_construction_and_takes_objects():
