@@ -11,6 +11,7 @@ from pathlib import Path
 import click
 
 from rpinn.elimination.arr import DataError, FormatError
+from rpinn.elimination.arr.source import ModelProxy
 
 #: the learning side's registry names, as the CLI offers them without importing torch
 #: (``tests/cli/test_options.py`` checks them against ``METHODS``, ``ENGINES`` and ``REFINE_MODES``)
@@ -120,24 +121,16 @@ def derived(model, method=None, *, no_cache: bool = False, **options):
     return derive_cached(model, method, cache=not no_cache, **options)
 
 
-class CachedModel:
+class CachedModel(ModelProxy):
     """A model whose ``derive()`` goes through the bundle cache; everything else is the model's
     (what ``rpinn learn`` hands to :func:`rpinn.learning.fit_model`, which duck-types models)."""
 
     def __init__(self, model, no_cache: bool = False):
-        self._model, self._no_cache = model, no_cache
+        super().__init__(model)
+        self._no_cache = no_cache
 
     def derive(self, method=None, **options):
         return derived(self._model, method, no_cache=self._no_cache, **options)
-
-    def __getattr__(self, name):
-        return getattr(self.__dict__["_model"], name)
-
-    def __getstate__(self):
-        return self.__dict__
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
 
 
 def cached_source(source, no_cache: bool = False):

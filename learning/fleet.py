@@ -14,25 +14,18 @@ from typing import Any, Sequence
 
 from rpinn.elimination.arr import ArrBundle
 from rpinn.elimination.arr import fleet as F
+from rpinn.elimination.arr.source import ModelProxy
 
 
-class Derived:
+class Derived(ModelProxy):
     """A model whose bundle is already derived (``derive()`` returns it): what travels to workers."""
 
     def __init__(self, model: Any, bundle: ArrBundle):
-        self._model, self._bundle = model, bundle
+        super().__init__(model)
+        self._bundle = bundle
 
     def derive(self, *args, **kwargs) -> ArrBundle:
         return self._bundle
-
-    def __getattr__(self, name):
-        return getattr(self.__dict__["_model"], name)
-
-    def __getstate__(self):
-        return self.__dict__
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
 
 
 def fit_row(result_dict: dict[str, Any]) -> dict[str, Any]:
