@@ -88,7 +88,8 @@ class Normaliser:
     def __init__(self, expr: Node, constants: Mapping[str, float], *, where: str = "expr"):
         by_mono: dict = {}
         for (pm, m), c in expand(expr, constants, where=where).items():
-            by_mono.setdefault(m, {})[pm] = by_mono.setdefault(m, {}).get(pm, 0.0) + c
+            coef = by_mono.setdefault(m, {})
+            coef[pm] = coef.get(pm, 0.0) + c
         by_mono = {m: {pm: c for pm, c in p.items() if c != 0.0} for m, p in by_mono.items()}
         by_mono = {m: p for m, p in by_mono.items() if p}
 

@@ -79,3 +79,13 @@ def assert_equal_up_to_constant(a, b, *, what: str = "") -> None:
 def golden(system: str, method: str) -> dict:
     """The golden ARRs of ``system`` by ``method`` (``tests/golden/<system>/<method>.json``)."""
     return json.loads((GOLDEN / system / f"{method}.json").read_text())
+
+
+def run_cli(argv, capsys):
+    """Run ``rpinn ARGV`` in-process: ``(exit code, stdout, stderr)``."""
+    import pytest
+    from rpinn.cli.main import main
+    with pytest.raises(SystemExit) as info:
+        main([str(a) for a in argv])
+    out = capsys.readouterr()
+    return info.value.code, out.out, out.err

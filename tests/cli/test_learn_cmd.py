@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from rpinn.cli.main import main
+from helpers import run_cli
 
 from learning_fixtures import TRUE_A, lag_bundle, lag_data
 
@@ -25,11 +25,7 @@ def files(tmp_path):
     return b, csv
 
 
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as info:
-        main(argv)
-    out = capsys.readouterr()
-    return info.value.code, out.out, out.err
+run = run_cli
 
 
 def test_learn_bundle_and_csv(files, tmp_path, capsys):

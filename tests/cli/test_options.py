@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rpinn.cli.main import main
+from helpers import run_cli
 
 from learning_fixtures import lag_bundle, lag_data
 
@@ -15,11 +15,7 @@ CLI = Path(__file__).resolve().parents[2] / "cli"
 BUNDLE = str(Path(__file__).resolve().parents[1] / "elimination" / "fdi" / "friction_bundle.json")
 
 
-def run(argv, capsys):
-    with pytest.raises(SystemExit) as info:
-        main(argv)
-    out = capsys.readouterr()
-    return info.value.code, out.out, out.err
+run = run_cli
 
 
 def test_learn_output_in_a_missing_folder_is_refused_before_the_fit(tmp_path, capsys, monkeypatch):

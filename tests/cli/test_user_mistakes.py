@@ -53,6 +53,12 @@ def test_a_string_in_a_config_number(tmp_path):
     project_error(invoke("learn", "friction", "--config", cfg), "c.json")
 
 
+def constant_record(path, n):
+    """A friction-drive record of ``n`` samples at 10 kHz with U = 1, y1 = 2, y2 = 3 throughout."""
+    t = np.arange(n) * 1e-4
+    path.write_text("\n".join(["t,U,y1,y2"] + [f"{x!r},1.0,2.0,3.0" for x in t.tolist()]) + "\n")
+
+
 def test_huge_values_in_a_csv(tmp_path):
     t = np.arange(2000) * 1e-4
     rows = ["t,U,y1,y2"] + [f"{x!r},{1e200 * (1 + x)!r},{2e200!r},{3e200!r}" for x in t.tolist()]
@@ -62,18 +68,14 @@ def test_huge_values_in_a_csv(tmp_path):
 
 
 def test_a_malformed_sidecar(tmp_path):
-    t = np.arange(2000) * 1e-4
-    rows = ["t,U,y1,y2"] + [f"{x!r},1.0,2.0,3.0" for x in t.tolist()]
-    (tmp_path / "d.csv").write_text("\n".join(rows) + "\n")
+    constant_record(tmp_path / "d.csv", 2000)
     (tmp_path / "d.csv.json").write_text(json.dumps({"jump_times": {"U": ["soon"]}}))
     project_error(invoke("residuals", "friction", "--data", tmp_path / "d.csv", "--bundle", BUNDLE,
                          "--fault-free-until", "0.1"), "d.csv.json")
 
 
 def test_inconsistent_noise_free_data_alarm(tmp_path):
-    t = np.arange(3000) * 1e-4
-    rows = ["t,U,y1,y2"] + [f"{x!r},1.0,2.0,3.0" for x in t.tolist()]
-    (tmp_path / "c.csv").write_text("\n".join(rows) + "\n")
+    constant_record(tmp_path / "c.csv", 3000)
     r = invoke("residuals", "friction", "--data", tmp_path / "c.csv", "--bundle", BUNDLE, "--format", "json")
     assert r.exit_code == 0, repr(r.exception)
     rep = json.loads(r.output)
