@@ -2,9 +2,12 @@
 one writer (:func:`write_dataset`, used by ``rpinn simulate``).
 
 A data set is a table with a time column ``t`` and one column per measured
-signal of the model (its inputs and outputs), matched by name, as CSV (header
-row, comma separated, ``#`` comment lines allowed) or ``.npz`` (one 1-D array
-per column). A JSON sidecar ``<file>.json`` (written by ``rpinn simulate``) is
+signal of the model (its inputs and outputs), matched by name, as CSV (UTF-8,
+a byte-order mark allowed; header row, comma separated, ``#`` comment lines
+allowed), ``.npz`` (one 1-D array per column) or ``.parquet``. The structure
+is checked before the values: a missing, duplicate or unknown column is
+reported before any bad cell, and a semicolon- or tab-separated header is
+named as such. A JSON sidecar ``<file>.json`` (written by ``rpinn simulate``) is
 read when present: its ``jump_times`` and its list of state columns are used.
 Sampling need not be uniform.
 
@@ -67,6 +70,10 @@ class DataSet:
         raise KeyError(name)
 
 
+#: Separators of other CSV dialects, recognised in the header to say what to do.
+_FOREIGN_SEPARATORS = {";": "semicolons", "\t": "tabs"}
+
+
 def read_table(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
     """Read a numeric CSV table: header names -> float arrays (finite values only).
 
@@ -76,19 +83,48 @@ def read_table(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
         Unreadable file, no header, duplicate column names, a row with the wrong number of
         cells, a non-numeric cell, or NaN/inf — naming the line and the column.
     """
-    p = Path(path)
+    header, values = _csv_table(path)
+    return header, values()
+
+
+def _read_text(path: str) -> str:
+    """The file's text. A UTF-8 byte-order mark (Excel's "CSV UTF-8") is legitimate UTF-8 and is dropped;
+    UTF-16 (Excel's "Unicode text") is named, not misread."""
     try:
-        text = p.read_text()
+        raw = Path(path).read_bytes()
     except FileNotFoundError:
         raise DataError("file not found", file=path, fix="check the path") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"cannot read the file ({exc})", file=path, fix="give a CSV text file or a .npz file") from None
+    except OSError as exc:
+        raise DataError(f"cannot read the file ({exc.strerror or exc})", file=path,
+                        fix="give a CSV text file or a .npz file") from None
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise DataError("the file is UTF-16 text", file=path,
+                        fix="save it as UTF-8 CSV (comma separated), e.g. Excel's 'CSV UTF-8' format")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataError(f"the file is not UTF-8 text (byte {exc.start + 1})", file=path,
+                        fix="give a UTF-8 CSV text file, a .npz or a .parquet file") from None
+
+
+def _csv_table(path: str):
+    """The header of a CSV table, checked, and a function reading its values (rows, then cells).
+
+    The structure (header names, separators) is checked here, before any value, so that a caller can
+    check the columns it needs first (:func:`load_data`: a missing column is named before a bad cell)."""
+    text = _read_text(path)
     lines = [(i + 1, ln) for i, ln in enumerate(text.splitlines()) if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise DataError("the file is empty", file=path, fix="write a header row 't,<signals>' and one row per sample")
-    rows = list(csv.reader([ln for _, ln in lines]))
     numbers = [no for no, _ in lines]
-    header = [h.strip() for h in rows[0]]
+    header = [h.strip() for h in next(csv.reader([lines[0][1]]))]
+    for sep, name in _FOREIGN_SEPARATORS.items():
+        if any(sep in h for h in header):
+            shown = lines[0][1].strip()
+            raise DataError(f"the header {shown[:60]!r} is separated by {name}; rpinn reads comma-separated CSV",
+                            file=path, where=f"line {numbers[0]}",
+                            fix="save the table with ',' between the columns and '.' as the decimal mark "
+                                "(in Excel or LibreOffice: CSV with a comma field separator)")
     for j, h in enumerate(header):
         if not h:
             raise DataError(f"column {j + 1} of the header has no name", file=path, where=f"line {numbers[0]}",
@@ -102,39 +138,49 @@ def read_table(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
                         fix="add a header row naming the columns, e.g. t,U,y1,y2")
     except ValueError:
         pass
-    body = rows[1:]
-    for r, row in enumerate(body):
-        if len(row) != len(header):
-            raise DataError(f"the row has {len(row)} cells but the header has {len(header)} columns",
-                            file=path, where=f"line {numbers[r + 1]}",
-                            fix="give every row one value per column, separated by commas")
-    cols: dict[str, np.ndarray] = {}
-    for j, name in enumerate(header):
-        cells = [row[j] for row in body]
-        try:
-            values = np.asarray(cells, dtype=np.float64)
-        except ValueError:
-            values = None
-        if values is None:
-            for r, cell in enumerate(cells):
-                try:
-                    float(cell)
-                except ValueError:
-                    raise DataError(f"{cell.strip()!r} is not a number" if cell.strip() else "empty cell",
-                                    file=path, where=f"line {numbers[r + 1]}, column {name}",
-                                    fix="write a plain number (e.g. 0.25 or 1e-3) in every cell") from None
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            r = int(bad[0])
-            raise DataError(f"{cells[r].strip()} is not a finite value", file=path,
-                            where=f"line {numbers[r + 1]}, column {name}",
-                            fix="remove or repair the sample (NaN and inf cannot be fitted)")
-        cols[name] = values
-    cols["__lines__"] = np.asarray(numbers[1:], dtype=np.int64)
-    return header, cols
+
+    def values() -> dict[str, np.ndarray]:
+        body = list(csv.reader([ln for _, ln in lines[1:]]))
+        for r, row in enumerate(body):
+            if len(row) != len(header):
+                raise DataError(f"the row has {len(row)} cells but the header has {len(header)} columns",
+                                file=path, where=f"line {numbers[r + 1]}",
+                                fix="give every row one value per column, separated by commas")
+        cols: dict[str, np.ndarray] = {}
+        for j, name in enumerate(header):
+            cells = [row[j] for row in body]
+            try:
+                values = np.asarray(cells, dtype=np.float64)
+            except ValueError:
+                values = None
+            if values is None:
+                for r, cell in enumerate(cells):
+                    try:
+                        float(cell)
+                    except ValueError:
+                        raise DataError(f"{cell.strip()!r} is not a number" if cell.strip() else "empty cell",
+                                        file=path, where=f"line {numbers[r + 1]}, column {name}",
+                                        fix="write a plain number (e.g. 0.25 or 1e-3) in every cell") from None
+            bad = np.flatnonzero(~np.isfinite(values))
+            if bad.size:
+                r = int(bad[0])
+                raise DataError(f"{cells[r].strip()} is not a finite value", file=path,
+                                where=f"line {numbers[r + 1]}, column {name}",
+                                fix="remove or repair the sample (NaN and inf cannot be fitted)")
+            cols[name] = values
+        cols["__lines__"] = np.asarray(numbers[1:], dtype=np.int64)
+        return cols
+
+    return header, values
 
 
 def _read_npz(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
+    header, values = _npz_table(path)
+    return header, values()
+
+
+def _npz_table(path: str):
+    """The column names of a .npz file and a function checking and returning its arrays."""
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
@@ -142,33 +188,44 @@ def _read_npz(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
         raise DataError("file not found", file=path, fix="check the path") from None
     except (OSError, ValueError) as exc:
         raise DataError(f"cannot read the .npz file ({exc})", file=path, fix="write it with numpy.savez") from None
-    header = list(arrays)
-    lengths = set()
-    cols: dict[str, np.ndarray] = {}
-    for name, a in arrays.items():
-        if a.ndim != 1:
-            raise DataError(f"array has shape {a.shape}, expected one dimension", file=path, where=f"column {name}",
-                            fix="store one 1-D array per signal")
-        if not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
-            raise DataError(f"array has non-numeric type {a.dtype}", file=path, where=f"column {name}",
-                            fix="store real floating-point numbers")
-        a = a.astype(np.float64)
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            raise DataError(f"{a[bad[0]]} is not a finite value", file=path, where=f"row {bad[0] + 1}, column {name}",
-                            fix="remove or repair the sample (NaN and inf cannot be fitted)")
-        lengths.add(a.size)
-        cols[name] = a
-    if len(lengths) > 1:
-        sizes = ", ".join(f"{k}: {v.size}" for k, v in cols.items())
-        raise DataError(f"arrays have different lengths ({sizes})", file=path, fix="store one value per sample in every array")
-    n = lengths.pop() if lengths else 0
-    cols["__lines__"] = np.arange(1, n + 1)
-    return header, cols
+
+    def values() -> dict[str, np.ndarray]:
+        lengths = set()
+        cols: dict[str, np.ndarray] = {}
+        for name, a in arrays.items():
+            if a.ndim != 1:
+                raise DataError(f"array has shape {a.shape}, expected one dimension", file=path,
+                                where=f"column {name}", fix="store one 1-D array per signal")
+            if not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
+                raise DataError(f"array has non-numeric type {a.dtype}", file=path, where=f"column {name}",
+                                fix="store real floating-point numbers")
+            a = a.astype(np.float64)
+            bad = np.flatnonzero(~np.isfinite(a))
+            if bad.size:
+                raise DataError(f"{a[bad[0]]} is not a finite value", file=path,
+                                where=f"row {bad[0] + 1}, column {name}",
+                                fix="remove or repair the sample (NaN and inf cannot be fitted)")
+            lengths.add(a.size)
+            cols[name] = a
+        if len(lengths) > 1:
+            sizes = ", ".join(f"{k}: {v.size}" for k, v in cols.items())
+            raise DataError(f"arrays have different lengths ({sizes})", file=path,
+                            fix="store one value per sample in every array")
+        n = lengths.pop() if lengths else 0
+        cols["__lines__"] = np.arange(1, n + 1)
+        return cols
+
+    return list(arrays), values
 
 
 def _read_parquet(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
     """A Parquet table (the large-data format; pyarrow imported here only) -> header, float columns."""
+    header, values = _parquet_table(path)
+    return header, values()
+
+
+def _parquet_table(path: str):
+    """The column names of a Parquet table and a function checking and returning its columns as floats."""
     try:
         import pyarrow.parquet as pq
     except ImportError:
@@ -180,21 +237,26 @@ def _read_parquet(path: str) -> tuple[list[str], dict[str, np.ndarray]]:
     except Exception as exc:  # pyarrow's ArrowInvalid, OSError, ...
         raise DataError(f"cannot read the Parquet file ({exc})", file=path, fix="write it with pyarrow") from None
     header = list(table.column_names)
-    cols: dict[str, np.ndarray] = {}
-    for name in header:
-        column = table.column(name)
-        try:
-            a = column.to_numpy().astype(np.float64)
-        except (TypeError, ValueError):
-            raise DataError(f"column has non-numeric type {column.type}", file=path, where=f"column {name}",
-                            fix="store real floating-point numbers") from None
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            raise DataError(f"{a[bad[0]]} is not a finite value", file=path, where=f"row {bad[0] + 1}, column {name}",
-                            fix="remove or repair the sample (NaN and inf cannot be fitted)")
-        cols[name] = a
-    cols["__lines__"] = np.arange(1, table.num_rows + 1)
-    return header, cols
+
+    def values() -> dict[str, np.ndarray]:
+        cols: dict[str, np.ndarray] = {}
+        for name in header:
+            column = table.column(name)
+            try:
+                a = column.to_numpy().astype(np.float64)
+            except (TypeError, ValueError):
+                raise DataError(f"column has non-numeric type {column.type}", file=path, where=f"column {name}",
+                                fix="store real floating-point numbers") from None
+            bad = np.flatnonzero(~np.isfinite(a))
+            if bad.size:
+                raise DataError(f"{a[bad[0]]} is not a finite value", file=path,
+                                where=f"row {bad[0] + 1}, column {name}",
+                                fix="remove or repair the sample (NaN and inf cannot be fitted)")
+            cols[name] = a
+        cols["__lines__"] = np.arange(1, table.num_rows + 1)
+        return cols
+
+    return header, values
 
 
 #: The fix every sidecar mismatch names.
@@ -302,18 +364,18 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
         inf, time not strictly increasing or duplicated, or fewer than ``min_rows`` rows.
     """
     path = str(path)
-    header, cols = (_read_npz(path) if path.endswith(".npz") else _read_parquet(path) if path.endswith(".parquet")
-                    else read_table(path))
-    lines = cols.pop("__lines__")
+    # structure before values: the header is checked against the model before any cell is read
+    header, values = (_npz_table(path) if path.endswith(".npz") else _parquet_table(path)
+                      if path.endswith(".parquet") else _csv_table(path))
     meta = _sidecar(path) if sidecar else {}
     _check_columns(meta, path)
     who = f"the model {system}" if system else "the model"
-    tname = next((c for c in TIME_COLUMNS if c in cols), None)
+    tname = next((c for c in TIME_COLUMNS if c in header), None)
     expected = ["t", *inputs, *outputs]
     if tname is None:
         raise DataError(f"no time column (looked for {' or '.join(TIME_COLUMNS)})", file=path,
                         fix=f"{who} expects columns {', '.join(expected)}; name the time column 't'")
-    missing = [s for s in (*inputs, *outputs) if s not in cols]
+    missing = [s for s in (*inputs, *outputs) if s not in header]
     if missing:
         hints = []
         others = [h for h in header if h not in expected]
@@ -330,6 +392,8 @@ def load_data(path: str | Path, *, inputs: Sequence[str], outputs: Sequence[str]
         raise DataError(f"unexpected column{'s' if len(extra) > 1 else ''} {', '.join(extra)}", file=path,
                         fix=f"{who} expects columns {', '.join(expected)}; remove the other columns or rename "
                             f"them to signals of the model")
+    cols = values()
+    lines = cols.pop("__lines__")
     t = cols[tname]
     n = t.size
     if n < min_rows:
