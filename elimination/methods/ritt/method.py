@@ -35,7 +35,7 @@ from ...canonical import canonical_of
 from ...jets import jets_in
 from ...ring import JetRing, OrderOverflow
 from ..base import EliminationMethod, EliminationProblem, register
-from .charset import Hooks, Inconsistent, characteristic_set
+from .charset import MAX_BRANCHES, BranchLimit, Hooks, Inconsistent, decompose
 from .ranking import Ranking
 from .reduction import ChainElement
 
@@ -167,14 +167,48 @@ class Ritt(EliminationMethod):
             ranking = Ranking(ring, (tuple(unknowns), tuple(outputs), tuple(inputs)))
             try:
                 system = [ring.from_sympy(r) for _n, r in residuals]
-                chain = characteristic_set(ring, ranking, system, hooks, factor=self.factor)
+                branches = decompose(ring, ranking, system, hooks, factor=self.factor)
+                chain = _generic(ring, branches, problem.model, tuple(unknowns))
                 return CharacteristicSet(chain, ring, ranking, tuple(unknowns))
             except OrderOverflow as exc:
                 if top >= cap:
                     raise budget_exceeded("order", where=clock.what,
                                           detail=f": {exc.name} needed to order {exc.order}") from None
                 top = min(cap, 2 * top)
+            except BranchLimit as exc:
+                raise budget_exceeded(f"splitting needed more than {MAX_BRANCHES} branches", where=clock.what,
+                                      detail=f" ({exc.n} opened)",
+                                      fix="try another --method, or ritt with factor: false") from None
             except Inconsistent as exc:
                 raise EliminationError(
                     f"the equations are inconsistent: they imply {ring.to_sympy(exc.poly)} = 0",
                     where=clock.what, fix="check the model equations (signs, a missing term)") from None
+
+
+def _generic(ring: JetRing, branches, model, unknowns) -> list[ChainElement]:
+    """The chain of the generic component among the kept branches (most generic first).
+
+    The first branch is the generic one unless others tie with it on
+    ``(dimension, order)`` or it needed an "initial or separant = 0"
+    assumption; then the branches' relations free of unknowns are tested at
+    sample points of the model's trajectories (exact where the model allows,
+    :func:`rpinn.elimination.methods.factors.vanishing_table`), and the first
+    branch whose relations all vanish there is taken. When the model cannot be
+    sampled the first branch is taken.
+    """
+    best = branches[0]
+    ties = [b for b in branches if b.key(ring) == best.key(ring)]
+    if len(ties) == 1 and best.zero_split == 0:
+        return best.chain
+    from ..factors import vanishing_table
+    unknown = set(unknowns)
+    for b in ties + [b for b in branches if b not in ties]:
+        io = [e.poly for e in b.chain if not (ring.signals_in(e.poly) & unknown)]
+        if not io:
+            continue
+        table = vanishing_table(ring, io, model)
+        if table is None:
+            return best.chain
+        if all(all(row) for row in table):
+            return b.chain
+    return best.chain
