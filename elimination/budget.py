@@ -9,7 +9,9 @@
 - :func:`budget_exceeded`: the one builder of every
   :class:`~rpinn.elimination.arr.BudgetExceededError` raised by the engine
   (elimination methods and structural analysis), so that the messages and
-  fixes read alike.
+  fixes read alike; :func:`budget_predicted` for a step refused before it
+  starts because it is *predicted* to overrun (what was predicted, not
+  "exceeded").
 
 How the time budget is enforced
 -------------------------------
@@ -21,6 +23,11 @@ sympy call. FLINT calls run in C and are not interruptible, so the methods
 split their work into many short FLINT calls and poll the clock between them;
 a call that may be long runs in a forked child process through
 :func:`bounded`. Outside the main thread only the polling applies.
+
+Above all of this, :func:`rpinn.elimination.derive.derive` runs every method
+attempt in a forked child that is killed at the deadline
+(:func:`rpinn.elimination.runner.run_killable`), so the time budget holds
+even where a method's own polling cannot stop it.
 
 >>> str(budget_exceeded("seconds", 2, where="ritt on MSO1", stage="reduction"))
 'ritt on MSO1: time budget of 2 s exceeded during reduction — raise it with --budget-seconds, or try another --method'
@@ -39,7 +46,7 @@ import sympy as sp
 
 from .arr import BudgetExceededError, EliminationError
 
-__all__ = ["Budget", "Clock", "budget_exceeded", "time_limit", "bounded"]
+__all__ = ["Budget", "Clock", "budget_exceeded", "budget_predicted", "time_limit", "bounded"]
 
 #: the fix offered for each exhausted resource (``budget_exceeded``'s ``resource``)
 FIXES = {
@@ -87,6 +94,18 @@ def budget_exceeded(resource: str, limit: float | None = None, *, where: str, fo
     else:
         what = f"{resource}{during}{detail}"
     return BudgetExceededError(what, where=where, fix=fix or FIXES.get(resource))
+
+
+def budget_predicted(predicted: float, left: float, limit: float, *, where: str, step: str,
+                     fix: str | None = None) -> BudgetExceededError:
+    """The error of a step refused *before* it starts because it is predicted to overrun the time budget.
+
+    >>> str(budget_predicted(3.2, 1.5, 2, where="ritt on MSO1", step="the next pseudo-division"))
+    'ritt on MSO1: predicted 3.2 s for the next pseudo-division > the 1.5 s left of the 2 s time budget (refused before starting) — raise it with --budget-seconds, or try another --method'
+    """
+    what = (f"predicted {predicted:.2g} s for {step} > the {max(left, 0.0):.2g} s left of the {limit:g} s "
+            f"time budget (refused before starting)")
+    return BudgetExceededError(what, where=where, fix=fix or FIXES["seconds"])
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ...arr import EliminationError
-from ...budget import Budget, Clock, budget_exceeded
+from ...budget import Budget, Clock, budget_exceeded, budget_predicted
 from ...canonical import canonical_of
 from ...jets import jets_in
 from ...ring import JetRing, OrderOverflow
@@ -157,8 +157,8 @@ class Ritt(EliminationMethod):
         def work(n):
             remaining = clock.remaining()
             if n > PRODUCTS_PER_SECOND * max(remaining, 0.0):
-                raise clock.exceeded(detail=f": the next pseudo-division step (about {n:.2g} monomial products) "
-                                            f"cannot finish in the {max(remaining, 0):.3g} s left")
+                raise budget_predicted(n / PRODUCTS_PER_SECOND, remaining, budget.seconds, where=clock.what,
+                                       step=f"the next pseudo-division step (about {n:.2g} monomial products)")
 
         hooks = Hooks(tick=clock.check, size=size, work=work,
                       order=lambda j: clock.check_order(j, "prolongation of a chain element"))
