@@ -46,7 +46,7 @@ def learn(system, data_path, seed, output, plots, refine, no_sidecar, no_cache, 
         from rpinn.learning.fleet import fit_fleet
         return O.write_rows(fit_fleet(O.cached_source(O.load_source(system), no_cache), data_path, config, seed=seed, refine=refine,
                                       results_dir=results_dir, scheduler=scheduler, workers=workers), output)
-    bar = ProgressBar(config.warmup_epochs + config.epochs)
+    bar = ProgressBar.for_config(config)
     try:
         source = O.cached_source(O.load_source(system), no_cache)
         result = fit_model(source, O.data_for(source, data_path, no_sidecar), config, seed=seed, progress=bar,

@@ -50,10 +50,10 @@ def test_a_non_identifiable_parameter_is_never_shown_as_an_estimate():
 
 def test_progress_only_when_enabled():
     s = io.StringIO()
-    ProgressBar(stream=s)("joint", 1, 0.5, {"loss_y": 0.1}, {"a": 1.0})    # StringIO is not a terminal
+    ProgressBar(stream=s)("joint", 1, 0.5, {"loss_y": 0.1}, {"a": 1.0})    # not a terminal: a line every 5 s
     assert s.getvalue() == ""
     s = io.StringIO()
-    bar = ProgressBar(10, stream=s, enabled=True)
+    bar = ProgressBar(10, stream=s, enabled=True, interval=0.0)
     bar("joint", 2, 0.5, {"loss_y": 0.1}, {"a": 1.25})
     bar.close()
     assert "[joint] epoch 2/10" in s.getvalue() and "a=1.25" in s.getvalue() and s.getvalue().endswith("\n")
