@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/rpinn structure friction
-	$(BIN)/rpinn derive friction
+	$(BIN)/rpinn derive friction --format summary
 	$(BIN)/rpinn learn systems/friction.yaml
 
 test: $(STAMP)

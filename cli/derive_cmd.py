@@ -15,8 +15,10 @@ from rpinn.elimination.methods import REGISTRY, Budget
 @click.option("--mso", "msos", multiple=True, metavar="NAME",
               help="Only this MSO (repeatable); names as in `rpinn structure`.")
 @click.option("--whole-model", is_flag=True, help="Input-output equations of the whole model (no MSO split).")
-@click.option("--format", "fmt", type=click.Choice(["text", "latex", "json"]), default="text", show_default=True,
-              help="text: readable report; latex: align* blocks; json: the ARR bundle (docs/arr-format.md).")
+@click.option("--format", "fmt", type=click.Choice(["text", "summary", "latex", "json"]), default="text",
+              show_default=True,
+              help="text: readable report; summary: orders and term counts, short relations in full, long ones "
+                   "abbreviated; latex: align* blocks; json: the ARR bundle (docs/arr-format.md).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), default=None,
               help="Write to this file instead of stdout.")
 @click.option("--budget-seconds", type=POSITIVE, default=60.0, show_default=True,

@@ -46,6 +46,44 @@ def render_text(bundle: ArrBundle) -> str:
     return "\n".join(lines) + "\n"
 
 
+# -- summary ----------------------------------------------------------------
+#: A relation whose text is at most this long is shown in full by the summary.
+SUMMARY_FULL_CHARS = 400
+#: The leading terms of a longer relation fill about this many characters.
+SUMMARY_HEAD_CHARS = 160
+
+
+def render_summary(bundle: ArrBundle) -> str:
+    """A short report (``rpinn derive --format summary``, ``make demo``): the model, then per ARR its MSO,
+    orders, term count, parameters and faults, and the relation: in full when it is short
+    (:data:`SUMMARY_FULL_CHARS`), else its first terms and its size."""
+    from .nodes import to_text
+
+    outs, ins = bundle.signal_names("output"), bundle.signal_names("input")
+    n = len(bundle.arrs)
+    lines = [f"{bundle.system}: {n} ARR{'s' if n != 1 else ''} (method {bundle.method}); outputs "
+             f"{', '.join(outs) or '-'}; inputs {', '.join(ins) or '-'}; parameters "
+             f"{', '.join(p['name'] for p in bundle.parameters) or '-'}"]
+    for a in bundle.arrs:
+        terms = _terms(a.expr)
+        method = getattr(a, "method", None)
+        lines += ["", f"{a.name}" + (f" from {a.mso}" if a.mso else " (whole model)")
+                  + f": orders {_fmt_orders(a.orders)}; {terms} term{'s' if terms != 1 else ''}; parameters "
+                  f"{', '.join(a.parameters) or '-'}; faults {', '.join(a.faults) or '-'}"
+                  + (f"; method {method}" if method else "")]
+        text = a.text or to_text(a.expr)
+        if len(text) <= SUMMARY_FULL_CHARS or a.expr.get("op") != "add":
+            lines.append(f"  0 = {text}")
+            continue
+        args, k = a.expr["args"], 1
+        while k < len(args) and len(to_text({"op": "add", "args": args[:k + 1]})) <= SUMMARY_HEAD_CHARS:
+            k += 1
+        head = to_text({"op": "add", "args": args[:k]})
+        lines.append(f"  0 = {head} + ...  ({terms - k} more terms; {len(text):,} characters in all: "
+                     f"--format text shows it)")
+    return "\n".join(lines) + "\n"
+
+
 # -- LaTeX ------------------------------------------------------------------
 def latex_name(name: str) -> str:
     """``alpha`` -> ``\\alpha``, ``y1`` -> ``y_{1}``, ``b1`` -> ``b_{1}``, ``Ke`` -> ``\\mathit{Ke}``."""
@@ -139,9 +177,11 @@ def render_latex(bundle: ArrBundle, *, per_line: int = 4) -> str:
 
 
 def render(bundle: ArrBundle, fmt: str) -> str:
-    """``fmt`` in ``text``, ``latex``, ``json``."""
+    """``fmt`` in ``text``, ``summary``, ``latex``, ``json``."""
     if fmt == "text":
         return render_text(bundle)
+    if fmt == "summary":
+        return render_summary(bundle)
     if fmt == "latex":
         return render_latex(bundle)
     if fmt == "json":
@@ -149,4 +189,4 @@ def render(bundle: ArrBundle, fmt: str) -> str:
     raise ValueError(f"unknown format {fmt!r}")
 
 
-__all__ = ["render", "render_text", "render_latex", "expr_latex", "latex_name"]
+__all__ = ["render", "render_text", "render_summary", "render_latex", "expr_latex", "latex_name"]
