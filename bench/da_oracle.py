@@ -27,10 +27,22 @@ def available() -> bool:
 
 
 def io_equations(model, *, equations=None, timeout: int = 0) -> list[sp.Expr]:
-    """DifferentialAlgebra's input–output equations (expressions in rpinn jet symbols).
+    """DifferentialAlgebra's input–output equations (expressions in rpinn jet symbols): those of its first chain.
 
     ``equations``: names of the equations to use (default: all). ``timeout``
     in seconds (0: none); a timeout raises DifferentialAlgebra's own error.
+    """
+    chains = io_chains(model, equations=equations, timeout=timeout)
+    return chains[0] if chains else []
+
+
+def io_chains(model, *, equations=None, timeout: int = 0) -> list[list[sp.Expr]]:
+    """The input–output equations of every regular chain DifferentialAlgebra returns, in its order.
+
+    With ``singsol='none'`` the first chain is usually the general component,
+    but not always (on ``pendulum_friction`` it lies on ``cos = 0``; the second
+    one is the general component): callers that need the general component
+    check which chain's relations vanish on the model's trajectories.
     """
     import DifferentialAlgebra as DA
 
@@ -70,27 +82,29 @@ def io_equations(model, *, equations=None, timeout: int = 0) -> list[sp.Expr]:
     if coeffs:
         kwargs["basefield"] = DA.BaseFieldExtension(generators=[par[n] for n in coeffs])
     chains = ring.RosenfeldGroebner([to_da(e.residual) for e in eqs], **kwargs)
-    if not chains:
-        return []
     back_fun = {f"v{i}": n for i, n in enumerate(unknowns + outputs + inputs)}
     back_par = {f"p{i}": n for i, n in enumerate(coeffs)}
     unknown_set = set(unknowns)
-    out = []
-    for rel in chains[0].equations(solved=False):
-        rep = {}
-        for d in rel.atoms(sp.Derivative):
-            rep[d] = jet(back_fun[d.expr.func.__name__], sum(c for _v, c in d.variable_count))
-        rel = rel.xreplace(rep)
-        rep = {}
-        for f in rel.atoms(sp.core.function.AppliedUndef):
-            rep[f] = jet(back_fun[f.func.__name__], 0)
-        for s in rel.free_symbols:
-            if s.name in back_par:
-                rep[s] = constant(back_par[s.name])
-        rel = sp.expand(rel.xreplace(rep))
-        names = {split(s)[0] for s in rel.free_symbols if s.name not in model.parameters
-                 and s.name not in model.constants}
-        if names & unknown_set:
-            continue
-        out.append(rel)
-    return out
+
+    def io_of(chain):
+        out = []
+        for rel in chain.equations(solved=False):
+            rep = {}
+            for d in rel.atoms(sp.Derivative):
+                rep[d] = jet(back_fun[d.expr.func.__name__], sum(c for _v, c in d.variable_count))
+            rel = rel.xreplace(rep)
+            rep = {}
+            for f in rel.atoms(sp.core.function.AppliedUndef):
+                rep[f] = jet(back_fun[f.func.__name__], 0)
+            for s in rel.free_symbols:
+                if s.name in back_par:
+                    rep[s] = constant(back_par[s.name])
+            rel = sp.expand(rel.xreplace(rep))
+            names = {split(s)[0] for s in rel.free_symbols if s.name not in model.parameters
+                     and s.name not in model.constants}
+            if names & unknown_set:
+                continue
+            out.append(rel)
+        return out
+
+    return [io_of(c) for c in chains]
