@@ -10,8 +10,10 @@ from rpinn.elimination.methods import REGISTRY, Budget
 
 @click.command()
 @click.argument("system")
-@click.option("--method", type=click.Choice(sorted(REGISTRY)), default=None,
-              help="Elimination method (default: the fastest reliable one).")
+@click.option("--method", type=click.Choice(["auto", *sorted(REGISTRY)]), default="auto", show_default=True,
+              help="Elimination method. auto: per MSO (and for --whole-model) try the methods in turn, in an "
+                   "order chosen from a cost estimate, each with a share of the time budget; every ARR says "
+                   "which method gave it. A method name runs that method alone.")
 @click.option("--mso", "msos", multiple=True, metavar="NAME",
               help="Only this MSO (repeatable); names as in `rpinn structure`.")
 @click.option("--whole-model", is_flag=True, help="Input-output equations of the whole model (no MSO split).")
@@ -22,7 +24,8 @@ from rpinn.elimination.methods import REGISTRY, Budget
 @click.option("-o", "--output", type=click.Path(dir_okay=False, writable=True), default=None,
               help="Write to this file instead of stdout.")
 @click.option("--budget-seconds", type=POSITIVE, default=60.0, show_default=True,
-              help="Time budget per MSO.")
+              help="Time budget per MSO (the whole model is one problem); a method still running at the "
+                   "end is stopped.")
 @click.option("--max-terms", type=click.IntRange(min=1), default=Budget().max_terms, show_default=True,
               help="Largest intermediate polynomial (terms) per MSO.")
 @click.option("--max-order", type=click.IntRange(min=0), default=Budget().max_order, show_default=True,
@@ -33,10 +36,14 @@ def derive(system, method, msos, whole_model, fmt, output, budget_seconds, max_t
     """Derive ARRs of SYSTEM by eliminating its unmeasured variables.
 
     Each MSO is eliminated on its own, with the whole budget. When some MSOs
-    fail (budget exceeded, method refused) and others give an ARR, the ARRs
-    found are written, each failure is one `warning:` line on stderr (and in
-    the JSON bundle's `failures`), and the exit status is 0. When no ARR is
-    found the exit status is 1 and the error names every MSO's failure.
+    fail (no differentiation plan, budget exceeded, method refused) and others
+    give an ARR, the ARRs found are written, each failure is one `warning:`
+    line on stderr (and in the JSON bundle's `failures`), and the exit status
+    is 0. When no ARR is found the exit status is 1 and the error names every
+    MSO's failure.
+
+    Every method runs in a child process that is stopped when its time is
+    spent, so each MSO ends within --budget-seconds plus half a second.
     """
     from rpinn.cli.options import derived, load_system, write_output
     from rpinn.elimination.arr import render

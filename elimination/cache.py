@@ -13,8 +13,9 @@ text, the derive options (the method's name and options, ``mso``,
 (``elimination/``, the loader and polynomialisation included) and the versions
 of rpinn, sympy and python-flint. So the cache never changes the output: a hit
 gives the bytes a derivation would give. Bundles that may depend on the
-machine's speed are not stored: those with an MSO that ran out of time, or
-whose identifiability could not be computed. A corrupt, unreadable or
+machine's speed are not stored: those with an MSO that ran out of time (with
+``--method auto``: also an ARR given by a later method after an earlier one
+ran out of time), or whose identifiability could not be computed. A corrupt, unreadable or
 unwritable cache is ignored (derivation as without it).
 """
 from __future__ import annotations
@@ -84,7 +85,10 @@ def cache_key(model, method=None, *, mso: str | Sequence[str] | None = None, who
 
 def _storable(bundle: ArrBundle) -> bool:
     """False for a bundle that may depend on the machine's speed (a time budget ran out)."""
-    if any(re.search(r"time budget|\bseconds?\b|\d s\b", f["error"]) for f in bundle.failures):
+    errors = [f["error"] for f in bundle.failures] + [t["error"] for f in bundle.failures
+                                                      for t in f.get("attempts", [])]
+    errors += [t["error"] for a in bundle.arrs for t in a.attempts]  # --method auto: a later method won
+    if any(re.search(r"time budget|\bseconds?\b|\d s\b", e) for e in errors):
         return False
     return not (isinstance(bundle.identifiability, dict) and "error" in bundle.identifiability)
 

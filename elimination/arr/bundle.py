@@ -31,6 +31,10 @@ class Arr:
     faults: list[str] = field(default_factory=list)
     mso: str | None = None
     text: str = ""
+    #: the method that produced the relation (written by ``--method auto`` only: there the bundle's
+    #: methods differ from ARR to ARR), and the attempts that failed before it, ``{method, error}`` each
+    method: str | None = None
+    attempts: list[dict[str, str]] = field(default_factory=list)
 
     def __post_init__(self):
         if not self.orders:
@@ -47,6 +51,9 @@ class Arr:
             d["mso"] = self.mso
         d["expr"] = self.expr
         d["text"] = self.text
+        if self.method is not None:
+            d["method"] = self.method
+            d["attempts"] = [dict(a) for a in self.attempts]
         return d
 
 
@@ -101,7 +108,8 @@ class ArrBundle:
         validate_bundle(d)
         arrs = [Arr(name=a["name"], equations=list(a["equations"]), expr=a["expr"], orders=dict(a["orders"]),
                     parameters=list(a["parameters"]), faults=list(a["faults"]), mso=a.get("mso"),
-                    text=a.get("text", "")) for a in d["arrs"]]
+                    text=a.get("text", ""), method=a.get("method"),
+                    attempts=[dict(t) for t in a.get("attempts", [])]) for a in d["arrs"]]
         return cls(system=d["system"], method=d["method"], signals=list(d["signals"]),
                    parameters=list(d["parameters"]), constants=dict(d["constants"]), arrs=arrs,
                    model=d.get("model"), provenance=d.get("provenance"), identifiability=d.get("identifiability"),
@@ -164,6 +172,12 @@ def validate_bundle(d: Any) -> None:
             exc.where = f"arrs.{name}.{exc.where}"
             exc.args = (exc.one_line(),)
             raise
+        if not (a.get("method") is None or isinstance(a["method"], str)) or not (
+                isinstance(a.get("attempts", []), list) and all(
+                    isinstance(t, dict) and isinstance(t.get("method"), str) and isinstance(t.get("error"), str)
+                    for t in a.get("attempts", []))):
+            raise FormatError(f"ARR {name} has a bad method or attempts (want a method name and a list of "
+                              "{method, error}, all strings)", where=f"arrs.{name}", fix="regenerate the bundle")
         for s in signal_orders(a["expr"]):
             if s not in signals:
                 raise FormatError(f"ARR {name} uses signal {s!r} not listed in signals", where=f"arrs.{name}",

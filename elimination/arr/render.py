@@ -41,8 +41,11 @@ def render_text(bundle: ArrBundle) -> str:
                   f"  orders:     {_fmt_orders(a.orders)}",
                   f"  parameters: {', '.join(a.parameters) or '-'}",
                   f"  faults:     {', '.join(a.faults) or '-'}",
-                  f"  terms:      {_terms(a.expr)}",
-                  f"  0 = {a.text}"]
+                  f"  terms:      {_terms(a.expr)}"]
+        if a.method is not None:
+            lines.append(f"  method:     {a.method}" + "".join(f"\n    ({t['method']} failed: {t['error']})"
+                                                          for t in a.attempts))
+        lines.append(f"  0 = {a.text}")
     return "\n".join(lines) + "\n"
 
 

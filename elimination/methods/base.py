@@ -103,37 +103,30 @@ def register(cls: type[EliminationMethod]) -> type[EliminationMethod]:
     return cls
 
 
-#: default per-MSO method: the fastest reliable one on the bundled systems. All three
-#: agree on every MSO; ``bench/derive_methods.py`` (all MSOs, best of 3, loaded 2-core
-#: machine): groebner fastest on friction_linear, three_tank, two_compartment; on the
-#: friction drive derivation 0.78 s, groebner 0.85 s, ritt 0.69 s (docs/algorithms.md)
-DEFAULT_METHOD = "groebner"
-#: default whole-model method, in order of preference (complete io-equations first)
+#: default method: the portfolio of every registered method (:mod:`.portfolio`), per MSO and for
+#: the whole model. ``--method NAME`` runs one method alone.
+DEFAULT_METHOD = "auto"
+#: the whole-model order of the portfolio: methods that return complete io-equations first
 DEFAULT_WHOLE_MODEL = ("ritt", "groebner")
 
 
-def method_named(method: str | EliminationMethod | None, *, whole_model: bool = False) -> EliminationMethod:
-    """An instance of the named (or default) method; a clear error for unknown names."""
-    if isinstance(method, EliminationMethod):
+def method_named(method, *, whole_model: bool = False):
+    """An instance of the named method, or the portfolio for ``"auto"`` and None; a clear error for
+    unknown names. Returns an :class:`EliminationMethod` or a :class:`~.portfolio.Portfolio`."""
+    from .portfolio import AUTO, Portfolio
+    if isinstance(method, (EliminationMethod, Portfolio)):
         chosen = method
     else:
         if method is None:
-            prefs = DEFAULT_WHOLE_MODEL if whole_model else (DEFAULT_METHOD,)
-            names = [n for n in prefs if n in REGISTRY]
-            if not whole_model:
-                names += sorted(REGISTRY)
-            if whole_model:
-                names += sorted(n for n, c in REGISTRY.items() if c.whole_model)
-            if not names:
-                raise EliminationError("no elimination method can solve a whole-model problem",
-                                       where="--whole-model", fix="install the ritt method (rpinn >= 0.1)")
-            method = names[0]
+            method = DEFAULT_METHOD
+        if method == AUTO:
+            return Portfolio()
         if method not in REGISTRY:
             raise EliminationError(f"unknown method {method!r}", where="--method",
-                                   fix=f"use one of {', '.join(sorted(REGISTRY))}")
+                                   fix=f"use one of {', '.join([AUTO] + sorted(REGISTRY))}")
         chosen = REGISTRY[method]()
     if whole_model and not type(chosen).whole_model:
         able = sorted(n for n, c in REGISTRY.items() if c.whole_model)
         raise EliminationError(f"method {chosen.name!r} cannot eliminate a whole model (it needs an MSO's plan)",
-                               where="--whole-model", fix=f"use --method {' or '.join(able) or 'ritt'}")
+                               where="--whole-model", fix=f"use --method {' or '.join([AUTO] + able)}")
     return chosen

@@ -122,12 +122,18 @@ def plan_for(model, equations: Sequence[str], budget=None) -> DifferentiationPla
         raise _with_file(exc, model)
 
 
-def msos_of(model, budget=None) -> list[Mso]:
+def msos_of(model, budget=None, *, failures: list | None = None) -> list[Mso]:
     """Every MSO set of the model, named ``MSO1``, ``MSO2``, … with its plan.
 
     MSOs are ordered by their equations' positions in the model (lexicographic
     on the sorted positions). ``parameters`` lists the unknown parameters and
     ``faults`` the faults that enter the MSO's equations.
+
+    ``failures``: when a list is given, an MSO whose differentiation plan
+    cannot be found (no plan within ``budget.max_order``, or the search ran out
+    of time) is left out of the result and ``(name, equations, error)`` is
+    appended to ``failures`` instead (the error names the MSO); the other MSOs
+    keep their names. Without it (the default) that error is raised.
     """
     budget = _budget(budget)
     ds = differential_structure(model)
@@ -143,7 +149,10 @@ def msos_of(model, budget=None) -> list[Mso]:
         except RpinnError as exc:
             exc.where = f"MSO{i} {{{', '.join(eqs)}}}"
             exc.args = (exc.one_line(),)
-            raise _with_file(exc, model)
+            if failures is None:
+                raise _with_file(exc, model)
+            failures.append((f"MSO{i}", tuple(eqs), _with_file(exc, model)))
+            continue
         params = {p for e in eqs for p in model.parameters_of(e)}
         faults = {f for e in eqs for f in model.faults_of(e)}
         out.append(Mso(name=f"MSO{i}", equations=tuple(eqs), plan=plan,

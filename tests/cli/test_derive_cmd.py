@@ -116,3 +116,19 @@ def test_the_cache_never_changes_the_output(tmp_path, monkeypatch):
         outs.append(r.stdout)
     assert outs[0] == outs[1] == outs[2]
     assert len(list((tmp_path / "cache").glob("two_compartment-*.json"))) == 1
+
+
+# -- --method auto (issue 13): the default, with each ARR's method shown --------------------------
+
+def test_auto_is_the_default_and_each_arr_names_its_method():
+    r = run("dc_motor")
+    assert r.exit_code == 0, r.output
+    assert "(method auto)" in r.output
+    assert r.output.count("  method:     ") == 3
+    alone = run("dc_motor", "--method", "groebner")
+    assert "(method groebner)" in alone.output and "  method:     " not in alone.output
+
+
+def test_help_lists_auto():
+    r = run("--help")
+    assert "[auto|derivation|groebner|ritt]" in r.output and "default: auto" in r.output

@@ -1,0 +1,143 @@
+"""A computation that can be stopped at its deadline: :func:`run_killable`.
+
+The elimination methods poll their clock between steps, but a single FLINT
+call (a resultant, a factorisation, one big multiplication) runs in C and
+cannot be interrupted from inside the process. So :func:`rpinn.elimination.derive.derive`
+runs every method attempt through :func:`run_killable`: the work runs in a
+forked child process, its result (or its :class:`~rpinn.elimination.arr.RpinnError`)
+is pickled back through a pipe, and the child is killed with ``SIGKILL`` when
+the deadline passes. The parent then raises the time-budget error itself, so a
+budget of ``S`` seconds ends after ``S`` seconds plus the grace the caller
+allows (the methods' own polling usually stops them earlier, with a message
+naming the step they were in).
+
+The child is a plain ``os.fork`` (not a :mod:`multiprocessing` process), so it
+also works inside daemonic worker processes; it leaves through ``os._exit``
+(no ``atexit`` handlers, no buffered output of the parent flushed twice).
+Where ``os.fork`` does not exist, or when ``RPINN_NO_FORK=1`` is set (for
+profilers and debuggers), the work runs in-process and only the methods' own
+polling bounds it.
+
+>>> run_killable(lambda: 6 * 7, 5.0, where="answer")
+42
+"""
+from __future__ import annotations
+
+import os
+import pickle
+import select
+import signal
+import time
+from typing import Callable, TypeVar
+
+from .arr import EliminationError, RpinnError
+from .arr import errors as _errors
+
+__all__ = ["run_killable", "Killed", "forking"]
+
+T = TypeVar("T")
+
+
+class Killed(Exception):
+    """The child ran past its deadline and was killed (the caller words the budget error)."""
+
+    def __init__(self, seconds: float):
+        super().__init__(f"killed after {seconds:.3g} s")
+        self.seconds = seconds
+
+
+def forking() -> bool:
+    """Does :func:`run_killable` run its work in a child process here?"""
+    return hasattr(os, "fork") and os.environ.get("RPINN_NO_FORK", "") in ("", "0")
+
+
+def _encode(exc: BaseException) -> tuple:
+    if isinstance(exc, RpinnError):
+        return ("rpinn", type(exc).__name__, exc.what, exc.file, exc.where, exc.fix)
+    return ("other", type(exc).__name__, str(exc).splitlines()[0] if str(exc) else "")
+
+
+def _decode(payload: tuple, where: str) -> BaseException:
+    if payload[0] == "rpinn":
+        _tag, cls_name, what, file, place, fix = payload
+        cls = getattr(_errors, cls_name, None)
+        if not (isinstance(cls, type) and issubclass(cls, RpinnError)):
+            cls = EliminationError
+        return cls(what, file=file, where=place, fix=fix)
+    _tag, cls_name, text = payload
+    if cls_name == "MemoryError":
+        return EliminationError("out of memory", where=where,
+                                fix="lower --max-terms, or try another --method")
+    return EliminationError(f"{cls_name}: {text}", where=where,
+                            fix="this is a bug in rpinn; please report it with the model")
+
+
+def run_killable(fn: Callable[[], T], seconds: float, *, where: str) -> T:
+    """``fn()`` in a forked child, killed after ``seconds`` (wall clock).
+
+    Returns what ``fn`` returned (it must pickle). An :class:`RpinnError` raised
+    by ``fn`` is raised again here, with its class, place and fix; any other
+    exception becomes an :class:`EliminationError` naming ``where``.
+
+    Raises
+    ------
+    Killed
+        The deadline passed before the child answered (it has been killed).
+    """
+    if not forking():
+        try:
+            return fn()
+        except RpinnError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - the same message as from a child
+            raise _decode(_encode(exc), where) from None
+    start = time.perf_counter()
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: compute, send, leave without running the parent's exit handlers
+        code = 0
+        try:
+            os.close(read)
+            try:
+                payload = ("ok", fn())
+            except BaseException as exc:  # noqa: BLE001 - everything goes back to the parent
+                payload = ("error", _encode(exc))
+            try:
+                data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
+            except Exception as exc:  # noqa: BLE001 - an unpicklable result is a bug
+                data = pickle.dumps(("error", _encode(exc)))
+            view = memoryview(data)
+            while view:
+                view = view[os.write(write, view):]
+            os.close(write)
+        except BaseException:  # noqa: BLE001 - nothing may escape the child
+            code = 1
+        finally:
+            os._exit(code)
+    os.close(write)
+    chunks: list[bytes] = []
+    try:
+        while True:
+            left = seconds - (time.perf_counter() - start)
+            if left <= 0:
+                raise Killed(time.perf_counter() - start)
+            ready, _w, _x = select.select([read], [], [], left)
+            if ready:
+                chunk = os.read(read, 1 << 20)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+    finally:
+        os.close(read)
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:  # pragma: no cover - already gone
+            pass
+        os.waitpid(pid, 0)
+    if not chunks:
+        raise EliminationError("the elimination process died without an answer (out of memory?)", where=where,
+                               fix="lower --max-terms, or try another --method")
+    status, value = pickle.loads(b"".join(chunks))
+    if status == "ok":
+        return value
+    raise _decode(value, where)
