@@ -143,3 +143,17 @@ def test_bad_failures_are_refused(bundle, bad):
     d["failures"] = [bad]
     with pytest.raises(FormatError, match="bad failures"):
         ArrBundle.from_dict(d)
+
+
+def test_an_mso_without_a_plan_is_one_failure_not_the_end():
+    """friction's MSO1 and MSO2 need a third derivative: with --max-order 2 structural analysis finds no
+    plan for them, and the other MSOs are still derived (this aborted the whole run before)."""
+    from rpinn.elimination.budget import Budget
+    b = derive(load("friction"), "groebner", mso=["MSO1", "MSO3", "MSO5"], budget=Budget(max_order=2))
+    assert [a.mso for a in b.arrs] == ["MSO3", "MSO5"]
+    [f] = b.failures
+    assert (f["mso"], f["method"]) == ("MSO1", "structure")
+    assert "no differentiation plan with at most 2 derivatives" in f["error"] and "--max-order" in f["error"]
+    with pytest.raises(EliminationError, match="at most 2 derivatives") as info:
+        derive(load("friction"), "groebner", mso="MSO1", budget=Budget(max_order=2))
+    assert "MSO1" in str(info.value)
