@@ -5,7 +5,8 @@ autoreduced chain, and inequations (polynomials assumed non-zero on the
 branch). Start from one branch holding the system; its inequations are the
 initials and separants of the input equations (the model's own
 non-degeneracy: a coefficient of ``x'`` or a denominator such as ``N`` in
-``N S' = -beta S I``). Then, in a branch, repeatedly take the lowest-ranked
+``N S' = -beta S I``); for each of them a zero branch holds it as an
+equation instead. Then, in a branch, repeatedly take the lowest-ranked
 polynomial of the queue and reduce it by the chain
 (:func:`~.reduction.reduce`; the multipliers are the chain's initials and
 separants, non-zero on the branch):
@@ -159,7 +160,10 @@ def decompose(ring: JetRing, ranking: Ranking, system: list, hooks: Hooks | None
                 for h in (e.initial, e.separant):
                     _add_nonzero(ring, nonzero0, h)
     levels: dict[int, list[Branch]] = {0: [Branch([], nonzero0, list(originals))]}
-    opened = 1
+    # the input equations' initials and separants may vanish too: those branches come after
+    for i, h in enumerate(nonzero0):
+        levels.setdefault(1, []).append(Branch([], list(nonzero0[:i]), list(originals) + [h], 1))
+    opened = len(nonzero0) + 1
     first_inconsistency = None
     kept: list[Branch] = []
     level = 0
