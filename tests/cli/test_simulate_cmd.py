@@ -53,7 +53,7 @@ def test_same_seed_same_bytes():
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--fault", "f9=1@0.5"], "--fault: unknown fault 'f9' — the model's faults are: f1, f2, f3, f4, f5"),
+    (["--fault", "f9=1@0.5"], "--fault: unknown fault 'f9' — the faults of friction_drive are: f1 (in e1: "),
     (["--fault", "f1=oops"], "cannot read the fault 'f1=oops'"),
     (["--t-end", "0.00015"], "not a whole number of steps"),
 ])
