@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from helpers import load_system
+from helpers import ALL_SYSTEMS, assert_equal_up_to_constant, golden, load_system
 
 from rpinn.elimination.arr import ArrBundle, BudgetExceededError, EliminationError
 from rpinn.elimination.budget import Budget, Clock
@@ -133,3 +133,19 @@ def test_every_method_out_of_time_is_a_budget_error():
     with pytest.raises(BudgetExceededError, match="no method of the portfolio succeeded") as info:
         derive(load_system("friction"), mso="MSO2", budget=Budget(seconds=0.05))
     assert "--budget-seconds" in info.value.fix and "--method" not in info.value.fix
+
+
+@pytest.mark.parametrize("system", ALL_SYSTEMS)
+def test_auto_gives_the_golden_relations(system):
+    """The default changed from groebner to auto: on every bundled system the relations are the golden
+    ones (what learn and residuals consume), each from a registered method. (Every MSO named: the
+    identifiability section, unchanged by the method, is left out to keep this quick.)"""
+    model = load_system(system)
+    want = golden(system, "groebner")
+    got = derive(model, mso=[m.name for m in msos_of(model)])
+    assert [a.name for a in got.arrs] == [a["name"] for a in want["arrs"]]
+    for g, w in zip(got.arrs, want["arrs"]):
+        assert g.method in REGISTRY and g.attempts == []
+        assert (g.equations, g.orders, g.parameters, g.faults, g.mso) == \
+            (w["equations"], w["orders"], w["parameters"], w["faults"], w.get("mso"))
+        assert_equal_up_to_constant(g.expr, w["expr"], what=f"{system}/auto/{w['name']}")
