@@ -173,6 +173,8 @@ class StructureReport:
     redundancy: int
     msos: tuple[Mso, ...]
     faults: FaultAnalysis | None = None
+    #: MSOs for which no differentiation plan was found: ``(name, equations, reason)`` each
+    unplanned: tuple[tuple[str, tuple[str, ...], str], ...] = ()
 
     @property
     def fault_signature(self) -> dict[str, list[str]]:
@@ -209,7 +211,10 @@ class StructureReport:
             if report.faults is not None:
                 lines.append(f"undetectable faults: {', '.join(report.faults.undetectable)}")
             return "\n".join(lines) + "\n"
-        lines.append(f"MSO sets: {len(report.msos)}")
+        lines.append(f"MSO sets: {len(report.msos) + len(report.unplanned)}")
+        for name, eqs, reason in report.unplanned:
+            lines.append(f"  {name}: {{{', '.join(eqs)}}}")
+            lines.append(f"    {reason}")
         for m in report.msos:
             diffs = {e: k for e, k in m.plan.equation_orders.items() if k}
             lines.append(f"  {m.name}: {{{', '.join(m.equations)}}}")
@@ -251,6 +256,8 @@ class StructureReport:
                 "faults": list(m.faults),
             } for m in self.msos],
         }
+        if self.unplanned:
+            out["unplanned"] = [{"name": n, "equations": list(e), "error": r} for n, e, r in self.unplanned]
         if self.faults is not None:
             out["fault_signature"] = self.fault_signature
             out["detectable"] = list(self.faults.detectable)
@@ -268,14 +275,21 @@ def analyse(model, budget=None) -> StructureReport:
 
     A model without redundancy gives a report with ``redundancy == 0`` and no
     MSOs (not an error); :func:`plan_for` and the elimination are what refuse it.
+    An MSO without a differentiation plan (none within ``budget.max_order``) is
+    listed in ``unplanned`` with the reason, and still counts in the fault
+    signature (which depends on its equations only).
     """
     ds = differential_structure(model)
     structure = ds.structure()
     dm = dulmage_mendelsohn(structure)
-    msos = tuple(msos_of(model, budget)) if dm.over_equations else ()
+    failed: list = []
+    msos = tuple(msos_of(model, budget, failures=failed)) if dm.over_equations else ()
+    unplanned = tuple((n, e, f"{x.what} — {x.fix}" if x.fix else x.what) for n, e, x in failed)
     faults = None
     if model.faults:
-        faults = fault_analysis(model.faults, [(m.name, m.equations) for m in msos])
+        sets = sorted([(m.name, m.equations) for m in msos] + [(n, e) for n, e, _r in unplanned],
+                      key=lambda p: int(p[0][3:]))
+        faults = fault_analysis(model.faults, sets)
     return StructureReport(system=model.name, equations=ds.equations, unknowns=ds.unknowns,
                            known_signals=tuple(model.known_signals), dm=dm, redundancy=dm.redundancy,
-                           msos=msos, faults=faults)
+                           msos=msos, faults=faults, unplanned=unplanned)

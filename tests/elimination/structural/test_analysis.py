@@ -130,3 +130,18 @@ def test_order_budget_names_the_mso():
     with pytest.raises(BudgetExceededError, match="at most 2 derivatives") as exc:
         msos_of(load("friction"), Budget(max_order=2))
     assert "MSO1" in exc.value.where and exc.value.file and "MSO1" in str(exc.value)
+
+
+def test_an_mso_without_a_plan_stays_in_the_report():
+    """With --max-order 2 friction's MSO1 and MSO2 have no plan: the report lists them with the reason,
+    the other MSOs with their plans, and the fault signature is unchanged (it depends on equations)."""
+    full = analyse(load("friction"))
+    short = analyse(load("friction"), Budget(max_order=2))
+    assert [n for n, _e, _r in short.unplanned] == ["MSO1", "MSO2"]
+    assert [m.name for m in short.msos] == ["MSO3", "MSO4", "MSO5", "MSO6"]
+    assert short.fault_signature == full.fault_signature and full.unplanned == ()
+    d = short.to_dict()
+    assert [u["name"] for u in d["unplanned"]] == ["MSO1", "MSO2"] and "unplanned" not in full.to_dict()
+    assert "at most 2 derivatives" in d["unplanned"][0]["error"]
+    text = short.to_text()
+    assert "MSO sets: 6" in text and "  MSO1: {e1, e2, e3, e4, e5, e6, y1}\n    no differentiation plan" in text
