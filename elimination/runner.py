@@ -121,7 +121,7 @@ def run_killable(fn: Callable[[], T], seconds: float, *, where: str) -> T:
             left = seconds - (time.perf_counter() - start)
             if left <= 0:
                 raise Killed(time.perf_counter() - start)
-            ready, _w, _x = select.select([read], [], [], left)
+            ready, _w, _x = select.select([read], [], [], min(left, 3600.0))  # select refuses huge timeouts
             if ready:
                 chunk = os.read(read, 1 << 20)
                 if not chunk:
