@@ -204,7 +204,9 @@ def fdi_options(fn):
     return apply([
         click.option("--bundle", "bundle_path", type=click.Path(dir_okay=False), default=None,
                      help="ARR bundle JSON (`rpinn derive --format json`); default: derive from SYSTEM."),
-        click.option("--method", default=None, help="Elimination method when deriving (default: rpinn's default)."),
+        click.option("--method", default=None,
+                     help="Elimination method when deriving: auto (the default: every method in turn, "
+                          "docs/algorithms.md), derivation, groebner or ritt."),
         no_cache_option,
         click.option("--arrs", multiple=True, help="ARRs to use (repeat or comma-separate; default all)."),
         click.option("--param", multiple=True, help="Parameter value NAME=VALUE (repeatable)."),
