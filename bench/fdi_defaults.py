@@ -21,7 +21,11 @@ from rpinn.elimination.fdi import ResidualGenerator, diagnose
 from rpinn.elimination.simulation import parse_fault, simulate
 from rpinn.systems import load
 
-SIZES = {"f1": 5.0, "f2": 3.0, "f3": 5.0, "f4": 10.0, "f5": 5.0}
+#: Fault sizes (docs/fdi.md). f3 is a braking torque of 5 N*m on the driven wheel: a +5 N*m push makes
+#: the driven wheel overrun the driver wherever b2*w2 < 5 N*m (w2 < 100 rad/s, the whole staircase),
+#: the slip turns negative and the squared contact law as printed (friction.yaml) then has no valid
+#: solution -- the model's limit, not the simulator's.
+SIZES = {"f1": 5.0, "f2": 3.0, "f3": -5.0, "f4": 10.0, "f5": 5.0}
 
 
 def record(sim):

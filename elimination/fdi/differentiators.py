@@ -138,10 +138,12 @@ class SavitzkyGolay(Differentiator):
         noise away but smooth the signal more (the bias grows like the window
         to the power ``degree + 1 - order``); the masked zone around each input
         jump is half a window on each side. None: from the data
-        (:func:`kernels.default_window`): at most ``kernels.MAX_WINDOW`` (401)
-        samples, a third of the shortest hold between input jumps and a fifth
-        of the record, at least ``degree + 3`` -- a starting point; set it from
-        the signals' bandwidth when you know it.
+        (:func:`kernels.default_window`): the longest window up to
+        ``kernels.window_cap(order)`` (401 samples for derivative orders up to 2,
+        doubled per further order) that masks at most half of the record around
+        input jumps and at its edges (shorter holds are masked whole), at least
+        ``degree + 3`` -- a starting point; set it from the signals' bandwidth
+        when you know it.
     degree : int or None
         Degree of the local polynomials; at least the highest derivative order
         an ARR needs. None: that order, but at least 2 (lowest noise; for the
@@ -158,18 +160,22 @@ class SavitzkyGolay(Differentiator):
 
     name = "savgol"
 
-    def __init__(self, window: int | None = None, degree: int | None = None):
+    def __init__(self, window: int | None = None, degree: int | None = None, *, order: int | None = None):
         if degree is not None and (not isinstance(degree, (int, np.integer)) or isinstance(degree, bool)
                                    or degree < 1):
             raise DataError(f"Savitzky-Golay degree {degree!r} must be an integer >= 1", fix="e.g. degree 2")
         self.degree = None if degree is None else int(degree)
         self.window = None if window is None else _odd_window(window, self.degree or 2)
+        #: highest derivative order of the ARRs this estimator serves (sets the default window's cap)
+        self.order = None if order is None else int(order)
 
     def for_orders(self, orders):
-        """With the default degree, each ARR gets the lowest-noise degree for its own highest order."""
-        if self.degree is not None:
+        """The estimator of the ARRs needing ``orders``: with the default degree, the lowest-noise degree
+        for their own highest order; with the default window, a cap for that order (``kernels.window_cap``)."""
+        top = max(orders.values(), default=0)
+        if self.degree is not None and (self.window is not None or self.order == top):
             return self
-        return SavitzkyGolay(self.window, self.effective_degree(orders))
+        return SavitzkyGolay(self.window, self.effective_degree(orders), order=top)
 
     def effective_degree(self, orders: Mapping[str, int]) -> int:
         return self.degree if self.degree is not None else max(2, max(orders.values(), default=0))
@@ -179,14 +185,15 @@ class SavitzkyGolay(Differentiator):
         if self.window is not None:
             return self.window
         deg = self.effective_degree(orders or {})
-        return K.default_window(np.arange(n, dtype=float) if t is None else t, jump_times, deg)
+        order = self.order if self.order is not None else (max(orders.values(), default=0) if orders else None)
+        return K.default_window(np.arange(n, dtype=float) if t is None else t, jump_times, deg, order)
 
     def for_record(self, t, jump_times):
         """This estimator with the window chosen for this record (:func:`kernels.default_window`)."""
         if self.window is not None or self.degree is None:
             return self
         return SavitzkyGolay(self.effective_window(len(t), None, np.asarray(t, dtype=float), jump_times),
-                             self.degree)
+                             self.degree, order=self.order)
 
     def check_orders(self, orders: Mapping[str, int]) -> None:
         worst = max(orders.values(), default=0)

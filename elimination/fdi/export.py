@@ -79,8 +79,9 @@ def _check(t, signals):
     return t, cols
 
 
-def _window(t, jump_times, degree):
-    return DIFFERENTIATOR["window"] or default_window(t, jump_times, degree)
+def _window(t, jump_times, group):
+    order = max(group["orders"].values(), default=0)
+    return DIFFERENTIATOR["window"] or default_window(t, jump_times, group["degree"], order)
 
 
 def estimate_jets(t, signals, arr):
@@ -90,7 +91,7 @@ def estimate_jets(t, signals, arr):
     t, cols = _check(t, signals)
     group = next(g for g in GROUPS if arr in g["arrs"])
     jump_times = sorted({j for u in INPUTS for j in detect_jumps(t, cols[u])})
-    window = _window(t, jump_times, group["degree"])
+    window = _window(t, jump_times, group)
     if len(t) < window:
         raise ValueError(f"record has {len(t)} samples, fewer than the window of {window}")
     return savgol_jets(t, cols, group["orders"], window, group["degree"])
@@ -111,7 +112,7 @@ def residuals(t, signals, jump_times=None):
     sigmas = {x: noise_level(cols[x], t)[0] for x in ORDERS} if NORMALISE else None
     values, valid, statistic = {}, {}, {}
     for group in GROUPS:
-        window = _window(t, jump_times, group["degree"])
+        window = _window(t, jump_times, group)
         if len(t) < window:
             raise ValueError(f"record has {len(t)} samples, fewer than the window of {window}")
         jets = savgol_jets(t, cols, group["orders"], window, group["degree"])

@@ -51,36 +51,78 @@ def _poly_derivative(coef, order, u):
     return out
 
 
-#: Longest default Savitzky-Golay window (samples): 40 ms at the friction drive's 10 kHz.
+#: Longest default Savitzky-Golay window (samples) for ARRs of derivative order 2 or less: 40 ms at the
+#: friction drive's 10 kHz. Each further derivative order doubles it (``window_cap``): the noise of a
+#: k-th derivative estimate falls like ``window^-(k + 1/2)``, so a third-order ARR on a 401-sample
+#: window is about 4 times noisier, relative to what a persistent fault adds to it, than on 801.
 MAX_WINDOW = 401
-#: The default window is at most this fraction of the shortest hold between input jumps (so that
-#: most of every hold is unmasked), and of the record.
-HOLD_FRACTION = 1.0 / 3.0
-RECORD_FRACTION = 0.2
+#: The default window masks at most this fraction of the record (input jumps and record edges):
+#: holds shorter than the window are masked whole, the rest of the record stays usable (on a short
+#: record the edge masks alone, three windows, keep the window below a sixth of it).
+MAX_MASKED = 0.5
 
 
-def default_window(t, jump_times, degree):
+def window_cap(order):
+    """``MAX_WINDOW`` for derivative orders up to 2, doubled for each order above (odd)."""
+    return MAX_WINDOW if order is None or order <= 2 else 2 ** (int(order) - 2) * (MAX_WINDOW - 1) + 1
+
+
+def masked_fraction(t, jump_times, window):
+    """Fraction of the samples of ``t`` that :func:`savgol_valid` masks for ``window`` (without the
+    non-finite estimates), from the jump intervals alone: O(jumps), never an O(samples) mask."""
+    t = np.asarray(t, dtype=float)
+    n = len(t)
+    if n == 0:
+        return 1.0
+    step = float(np.max(np.diff(t))) if n > 1 else 0.0
+    radius = (window // 2 + 1) * step
+    jumps = np.asarray(sorted(float(j) for j in jump_times), dtype=float)
+    spans = [(0, min(n, max(START_WINDOWS * window, window))), (max(n - window, 0), n)]
+    if len(jumps):
+        lo = np.searchsorted(t, jumps - radius, side="left")
+        hi = np.searchsorted(t, jumps + radius, side="right")
+        spans.extend(zip(lo.tolist(), hi.tolist()))
+    spans.sort()
+    covered, end = 0, 0
+    for a, b in spans:
+        a = max(a, end)
+        if b > a:
+            covered += b - a
+            end = b
+    return covered / n
+
+
+def default_window(t, jump_times, degree, order=None):
     """The default Savitzky-Golay window (odd, in samples) for a record ``t`` with input jumps.
 
-    ``min(MAX_WINDOW, HOLD_FRACTION x the shortest hold between input jumps, RECORD_FRACTION x the
-    record)`` in samples, rounded down to odd, and at least ``degree + 3`` (rounded up to odd). It
-    depends on the sampling and on the input's holds, never on the record's length alone: a 10 s
-    and a 100 s record of the same process get the same window.
+    The longest odd window up to ``window_cap(order)`` (``order`` the highest derivative the ARRs
+    need; None: ``degree``) that masks at most ``MAX_MASKED`` of the record
+    (:func:`masked_fraction`: half a window plus one sample around each input jump,
+    ``START_WINDOWS`` windows at the start, one at the end), and at least ``degree + 3`` (rounded
+    up to odd). Holds shorter than the window are masked whole instead of shortening it everywhere. It depends on the sampling and on the input's holds, never on the record's length alone:
+    a 10 s and a 100 s record of the same process get the same window.
     """
     t = np.asarray(t, dtype=float)
     n = len(t)
-    limit = min(float(MAX_WINDOW), RECORD_FRACTION * n)
-    jumps = sorted({float(j) for j in jump_times if t[0] < j < t[-1]})
-    if len(jumps) >= 2:
-        idx = np.searchsorted(t, jumps)
-        hold = int(np.min(np.diff(idx)))
-        if hold > 0:
-            limit = min(limit, HOLD_FRACTION * hold)
-    w = int(limit)
-    if w % 2 == 0:
-        w -= 1
     low = degree + 3 + degree % 2
-    return max(w, low)
+    cap = min(window_cap(degree if order is None else order), n)
+    if cap % 2 == 0:
+        cap -= 1
+    if cap <= low:
+        return low
+    jumps = sorted({float(j) for j in jump_times if t[0] < j < t[-1]})
+    if masked_fraction(t, jumps, cap) <= MAX_MASKED:
+        return cap
+    lo, hi = (low - 1) // 2, cap // 2      # odd windows 2k + 1: the masked fraction grows with k
+    if masked_fraction(t, jumps, 2 * lo + 1) > MAX_MASKED:
+        return low
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if masked_fraction(t, jumps, 2 * mid + 1) <= MAX_MASKED:
+            lo = mid
+        else:
+            hi = mid
+    return 2 * lo + 1
 
 
 def savgol_uniform(x, h, window, degree, max_order):

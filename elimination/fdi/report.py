@@ -232,7 +232,9 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
     source : str, optional
         Description of the calibration data for the report (default: derived as above).
     model : optional
-        A model that can ``simulate`` (used only when ``calibration`` is None).
+        A model that can ``simulate``: with ``calibration`` None, its nominal records give the
+        thresholds; with a fault-free record, each ARR's threshold is raised to theirs where higher
+        (one record shows only its own input steps); unused with a time or ready thresholds.
 
     Raises
     ------
@@ -261,11 +263,38 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
         nominal = generator.evaluate(calibration)
         cal = calibrate(nominal, source=source or f"fault-free record {where or '(in memory)'}", **rule)
         cal.warnings.extend(_noise_mismatch(nominal, res))
+        if model is not None:
+            cal = _with_model(cal, generator, model, record, rule)
     alarms = detect(res, cal, after=after)
     sig = FaultSignature.from_bundle(generator.bundle, generator.names)
     diag = isolate({k: v.alarm for k, v in alarms.items()}, sig)
     return FdiReport(alarms=alarms, diagnosis=diag, calibration=cal, signature=sig, residuals=res,
                      parameters=dict(generator.parameters), checked_after=after)
+
+
+def _with_model(cal: Calibration, generator: ResidualGenerator, model: Any, record: Any,
+                rule: Mapping[str, Any]) -> Calibration:
+    """A fault-free record's thresholds, each raised to that of the model's nominal records where higher.
+
+    One fault-free record shows only its own input steps and their transients (a 1 s friction record:
+    six steps, a few dozen independent windows): its 0.999-quantile misses larger transients of
+    other records, whose smoothing bias the noise model does not cover. The model's nominal records
+    (:func:`calibrate_from_model`) add more steps; the larger threshold of the two is kept per ARR.
+    When the model cannot simulate them, the record's thresholds stay and the source says why.
+    """
+    try:
+        extra = calibrate_from_model(generator, model, record, **rule)
+    except DataError as exc:
+        cal.source += f" (no nominal records simulated by the model: {exc.what})"
+        return cal
+    raised = sorted(n for n, th in cal.thresholds.items()
+                    if n in extra.thresholds and extra.thresholds[n].threshold > th.threshold)
+    thresholds = {n: (extra.thresholds[n] if n in raised else th) for n, th in cal.thresholds.items()}
+    source = (f"{cal.source}, and {len(MODEL_SEEDS)} nominal records simulated by the model at the data's sampling "
+              f"and noise level: per ARR the larger threshold ("
+              + (f"the model's for {', '.join(raised)})" if raised else "the record's for all)"))
+    return Calibration(thresholds=thresholds, quantile=cal.quantile, margin=cal.margin, persistence=cal.persistence,
+                       source=source, normalised=cal.normalised, warnings=list(cal.warnings))
 
 
 #: Noise levels of the calibration record and the data differing by more than this factor are reported.

@@ -199,7 +199,7 @@ class ResidualGenerator:
         groups: dict[str, tuple[Differentiator, list[str]]] = {}
         for a in self.arrs:
             d = self.differentiator.for_orders(_orders([self.compiled[a.name]]))
-            key = repr(sorted(d.describe().items()))
+            key = repr((sorted(d.describe().items()), getattr(d, "order", None)))
             groups.setdefault(key, (d, []))[1].append(a.name)
         self.groups = [(d, names_, _orders(self.compiled[n] for n in names_)) for d, names_ in groups.values()]
         self.inputs = [s for s in bundle.signal_names("input")]

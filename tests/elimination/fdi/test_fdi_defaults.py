@@ -34,10 +34,31 @@ def test_default_window_does_not_grow_with_the_record():
         t = np.arange(n) * h
         assert K.default_window(t, [], 2) == K.MAX_WINDOW
     t = np.arange(100_000) * h
-    # holds of 0.03 s (300 samples): a third of the shortest hold
-    assert K.default_window(t, [0.1, 0.13, 0.2], 2) == 99
-    assert K.default_window(np.arange(50) * h, [], 3) == 9          # a fifth of a short record, odd
+    # one short hold (0.03 s, 300 samples) is masked whole; it does not shorten the window everywhere
+    assert K.default_window(t, [0.1, 0.13, 0.2], 2) == K.MAX_WINDOW
+    assert K.default_window(np.arange(1000) * h, [], 2) == 165      # a short record: its edge masks (three
+    assert K.default_window(np.arange(100) * h, [], 2) == 15        # windows) cover at most half of it, odd
     assert K.default_window(np.arange(12) * h, [], 3) == 7          # never below degree + 3 (odd)
+
+
+def test_default_window_masks_at_most_half_the_record():
+    h = 1e-4
+    t = np.arange(100_000) * h
+    jumps = list(np.arange(0.05, 10.0, 0.05))                       # a step every 500 samples
+    w = K.default_window(t, jumps, 2)
+    assert w < K.MAX_WINDOW and w % 2 == 1
+    assert K.masked_fraction(t, jumps, w) <= K.MAX_MASKED < K.masked_fraction(t, jumps, w + 2)
+    # the fraction is the one savgol_valid masks
+    assert K.masked_fraction(t, jumps, w) == pytest.approx(1 - np.mean(K.savgol_valid(t, jumps, w)), abs=2e-5)
+
+
+def test_third_order_arrs_get_a_longer_window():
+    t = np.arange(100_000) * 1e-4
+    assert K.window_cap(2) == K.MAX_WINDOW
+    assert K.default_window(t, [], 3, order=3) == 2 * K.MAX_WINDOW - 1
+    assert K.default_window(t, [], 3, order=2) == K.MAX_WINDOW
+    d = SavitzkyGolay().for_orders({"y": 3, "U": 1}).for_record(t, [])
+    assert (d.degree, d.order, d.window) == (3, 3, 2 * K.MAX_WINDOW - 1)
 
 
 def test_edge_estimates_match_the_dense_formula():
