@@ -43,7 +43,7 @@ def derive(system, method, msos, whole_model, fmt, output, budget_seconds, max_t
     MSO's failure.
 
     Every method runs in a child process that is stopped when its time is
-    spent, so each MSO ends within --budget-seconds plus half a second.
+    spent, so each MSO ends within --budget-seconds plus a quarter second.
     """
     from rpinn.cli.options import derived, load_system, write_output
     from rpinn.elimination.arr import render
