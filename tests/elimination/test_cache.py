@@ -88,6 +88,17 @@ def test_time_failures_are_not_stored(folder):
     assert not C._storable(bundle)
 
 
+def test_an_auto_arr_found_after_a_timeout_is_not_stored(folder):
+    """With --method auto, a later method may give the ARR because an earlier one ran out of time:
+    which one depends on the machine's speed."""
+    bundle = derive(load("dc_motor"), mso="MSO2")
+    assert bundle.method == "auto" and C._storable(bundle)
+    bundle.arrs[0].attempts = [{"method": "groebner", "error": "expression size budget exceeded: 9 terms > 5"}]
+    assert C._storable(bundle)
+    bundle.arrs[0].attempts = [{"method": "groebner", "error": "time budget of 1 s exceeded during Gröbner basis"}]
+    assert not C._storable(bundle)
+
+
 def test_the_suite_has_its_own_cache():
     folder = Path(__import__("os").environ["RPINN_CACHE"])
     assert folder.name.startswith("rpinn-test-cache-") and Path.home() not in folder.parents
