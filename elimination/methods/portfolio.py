@@ -20,17 +20,18 @@ the number of monomial operations) of each method:
   up to the degree of regularity, bounded by ``D = 1 + Σ (d_i - 1)``
   (Lazard 1983); that matrix has about ``C(v + D, D)`` columns and the
   elimination costs about their square: ``2 log10 C(v + D, D)``.
-- ``derivation`` (successive resultants): the eliminant has degree at most the
-  Bézout number ``B = Π d_i`` in what remains, so at most ``C(n + B, B)``
-  terms, built in ``v`` elimination steps: ``log10 C(n + B, B) + log10 (v + 1)``.
-- ``ritt`` (pseudo-division by a chain): the same bound as successive
-  resultants, times the powers of the initials that pseudo-division multiplies
-  in (counted as a factor 2: ``+ log10 2``).
+- ``derivation`` (successive resultants) and ``ritt`` (pseudo-division by a
+  triangular chain): the eliminant has degree at most the Bézout number
+  ``B = Π d_i`` in what remains, so at most ``C(n + B, B)`` terms, built in
+  ``v`` elimination steps: ``log10 C(n + B, B) + log10 (v + 1)``. The bound
+  does not tell the two apart.
 
 Methods are sorted by their estimates rounded to whole decades (the bounds
 are orders of magnitude, not predictions), ties broken by
 :data:`PREFERENCE`. A linear system (every ``d_i = 1``) gives every method a
-small estimate, so the preference decides there. Whole-model problems
+small estimate, so the preference decides there; on a strongly non-linear
+MSO the Bézout bound grows much faster than the Macaulay one, so ``groebner``
+comes first, then ``ritt`` and ``derivation`` in the preference's order. Whole-model problems
 (``plan is None``) have no structural plan to estimate from; there the
 methods that return a complete set of input–output equations come first
 (:data:`~.base.DEFAULT_WHOLE_MODEL`: ``ritt``, then ``groebner``, whose
@@ -70,9 +71,9 @@ __all__ = ["Portfolio", "AUTO", "Features", "features", "estimate", "PREFERENCE"
 
 #: the name of the portfolio (``--method auto``)
 AUTO = "auto"
-#: tie-break between methods of equal estimated cost (fastest first on small problems:
-#: ``bench/derive_methods.py``, docs/algorithms.md)
-PREFERENCE = ("groebner", "derivation", "ritt")
+#: tie-break between methods of equal estimated cost: measured, fastest first (``bench/derive_methods.py``:
+#: groebner on most bundled systems, then ritt; ``bench/portfolio.py`` on the literature models)
+PREFERENCE = ("groebner", "ritt", "derivation")
 #: budget weights of the attempts, first to last (the last weight repeats)
 WEIGHTS = (2, 1)
 #: share of the problem's time budget the cost estimate may take (it prolongs the equations)
@@ -120,12 +121,7 @@ def estimate(method: str, f: Features) -> float:
     if method == "groebner":
         return 2 * _log10_binomial(v, f.macaulay_degree)
     bezout = 10 ** min(f.log10_bezout, 300.0)
-    chain = _log10_binomial(f.known, bezout) + math.log10(v + 1)
-    if method == "ritt":
-        return chain + math.log10(2)
-    if method == "derivation":
-        return chain
-    return chain + 1.0  # a method registered later: estimated like the resultant chains, tried after them
+    return _log10_binomial(f.known, bezout) + math.log10(v + 1)  # derivation, ritt (and any later method)
 
 
 class Portfolio:

@@ -101,7 +101,8 @@ def test_the_cost_estimate_follows_degrees_and_sizes():
     assert estimate("groebner", wide) > estimate("groebner", quadratic)
     # many quadratic equations: the Bézout bound explodes, the resultant chains' estimates first
     many = Features(unknown_jets=35, known=13, degrees=(2,) * 29 + (1,) * 7)
-    assert estimate("derivation", many) > 9 and estimate("ritt", many) > estimate("derivation", many)
+    assert estimate("derivation", many) > 9 and estimate("ritt", many) == estimate("derivation", many)
+    assert estimate("groebner", many) < estimate("derivation", many) - 10
 
 
 def test_the_order_is_read_from_the_prolonged_system():
@@ -109,7 +110,7 @@ def test_the_order_is_read_from_the_prolonged_system():
     assert f.degrees == (1,) * 15 and f.unknown_jets == 14
     # a linear system: every estimate within a decade, the preference decides
     assert [m.name for m, _c in Portfolio().order(problem("friction_linear", "MSO1"))] == \
-        ["groebner", "derivation", "ritt"]
+        ["groebner", "ritt", "derivation"]
     f = features(problem("friction", "MSO2"), Clock(Budget(), "t"))
     assert sorted(f.degrees, reverse=True)[:3] == [2, 2, 2]
     costs = dict((m.name, c) for m, c in Portfolio().order(problem("friction", "MSO2")))
