@@ -134,3 +134,51 @@ def test_a_calibration_record_of_another_noise_level_is_reported(gen, simulate_f
     assert any("that of the calibration record" in w for w in rep.calibration.warnings)
     same = diagnose(gen, as_columns(simulate_friction(seed=2)), as_columns(simulate_friction(seed=1)))
     assert not any("calibration record" in w for w in same.calibration.warnings)
+
+
+@pytest.fixture(scope="module")
+def derived_gen(model):
+    derive_mod = pytest.importorskip("rpinn.elimination.derive")
+    return ResidualGenerator(derive_mod.derive(model))
+
+
+def test_a_three_second_record_isolates_the_electrical_fault(derived_gen, model):
+    """On records of 3 s and more, f1 (5 V) was detected but not isolated: the third-order ARR2 (U, y2''')
+    missed it on a window of a third of the shortest hold (295 samples); on its order's longer window
+    it sees the fault, and the diagnosis is f1 alone."""
+    sim = pytest.importorskip("rpinn.elimination.simulation")
+    rec = sim.simulate("friction", seed=2, t_end=3.0, snr_db=50.0, faults=[sim.parse_fault("f1=5@1.5")])
+    rep = diagnose(derived_gen, as_columns(rec), model=model)
+    assert rep.alarms["ARR2"].alarm, rep.to_text()
+    assert list(rep.diagnosis.diagnosis) == ["f1"]
+    window = rep.residuals.differentiator["window"]
+    assert window["ARR2"] > window["ARR6"] == K.MAX_WINDOW
+    assert all(a.masked_fraction <= K.MAX_MASKED for a in rep.alarms.values())
+
+
+def test_a_short_calibration_record_is_completed_by_the_model(derived_gen, model):
+    """One 1 s fault-free record shows six input steps: its thresholds miss other records' larger step
+    transients. With a model, each ARR keeps the larger of the record's and the model's threshold."""
+    sim = pytest.importorskip("rpinn.elimination.simulation")
+    cal = as_columns(sim.simulate("friction", seed=999, snr_db=50.0))
+    rec = as_columns(sim.simulate("friction", seed=101, snr_db=50.0))
+    alone = diagnose(derived_gen, rec, cal)
+    rep = diagnose(derived_gen, rec, cal, model=model)
+    mine, theirs = alone.calibration.thresholds, rep.calibration.thresholds
+    assert all(theirs[n].threshold >= mine[n].threshold for n in mine)
+    raised = [n for n in mine if theirs[n].threshold > mine[n].threshold]
+    assert raised and "simulated by the model" in rep.calibration.source
+    assert f"the model's for {', '.join(raised)}" in rep.calibration.source
+    assert not any(a.alarm for a in rep.alarms.values()), rep.to_text()
+
+
+def test_a_model_that_cannot_simulate_leaves_the_record_thresholds(gen, simulate_friction):
+    class NoSimulation:
+        def simulate(self, **kwargs):
+            raise RuntimeError("no simulation section")
+
+    cal, rec = as_columns(simulate_friction(seed=1)), as_columns(simulate_friction(seed=2))
+    rep = diagnose(gen, rec, cal, model=NoSimulation())
+    plain = diagnose(gen, rec, cal)
+    assert rep.calibration.thresholds == plain.calibration.thresholds
+    assert "no nominal records simulated by the model" in rep.calibration.source
