@@ -1,117 +1,228 @@
-"""Fleet residuals on Dask: N simulated friction-drive records (a fifth with faults) on 1 vs 2 workers
-in the same run, and the peak memory of one long record diagnosed out of core.
+"""Fleet residuals on Dask: N friction-drive records (a fifth with faults) on 1 vs 2 workers in the same
+run, and the peak memory and time of one long record diagnosed out of core by ``rpinn residuals``.
 
-    .venv/bin/python bench/fleet.py                       # the issue's sizes: 200 x 1e5, one 1e8 record
-    .venv/bin/python bench/fleet.py --records 20 --samples 100000 --long 10000000   # reduced
+    .venv/bin/python bench/fleet.py                                  # the issue's sizes: 200 x 1e5, one 1e8 record
+    .venv/bin/python bench/fleet.py --records 40 --long 10000000     # reduced
+    .venv/bin/python bench/fleet.py --long 0                         # the speed-up only
 
-Records are written as Parquet (+ a sidecar with the jump times). The long record is the nominal
-record tiled with its time shifted (uniform grid), written by row groups; its peak memory is the
-process's maximum resident set (ru_maxrss) of a child that only diagnoses it.
+What is measured, and how:
+
+- **records**: ``--distinct`` records (default 20, every fifth with an additive fault f1/f2/f3 from the
+  middle on) are simulated at 50 dB, and the fleet's ``--records`` Parquet files (+ sidecars) are
+  copies of them in turn (simulating 200 records would take longer than evaluating them; the
+  evaluation does not know that two files are equal).
+- **speed-up**: for 1 and 2 workers, a local cluster exactly as ``rpinn residuals`` starts it
+  (``fleet_client``: one single-threaded worker process per worker), warmed on two records, then
+  ``diagnose_fleet`` over all records with ``--calibrate`` one nominal record (calibrated once, on
+  the client, inside the timed span). Wall time, and the CPU seconds of the worker processes and of
+  this process (the client and scheduler) -- on a machine shared with other work the wall-time
+  speed-up says little, the CPU seconds say whether the work itself grew.
+- **end to end** (``--cli``): ``rpinn residuals friction --data 'DIR/*.parquet' --calibrate NOMINAL
+  --workers N -o table.parquet`` as a subprocess (derivation from the cache, cluster start-up included).
+- **out of core**: a ``--long``-sample record, the nominal record's signals repeated with the time
+  running on (a uniform grid; jump times in the sidecar), written by row groups of 2^20 rows (never
+  the whole in memory) to ``--tmp``, then ``rpinn residuals friction --data LONG --calibrate NOMINAL
+  -o report.json`` as a subprocess: its wall time, the peak of the summed resident memory of its
+  process tree (psutil, sampled every 0.1 s) and the largest ``ru_maxrss`` of a child. The file is
+  deleted afterwards.
 """
 from __future__ import annotations
 
 import argparse
+import glob
 import json
+import os
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
+import psutil
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+ROW_GROUP = 1 << 20
+RPINN = str(Path(sys.executable).with_name("rpinn"))
+
 
 def write(path, t, cols, jumps):
-    pq.write_table(pa.table({"t": t, **cols}), path, row_group_size=1 << 20)
+    pq.write_table(pa.table({"t": t, **cols}), path, row_group_size=ROW_GROUP)
     Path(path + ".json").write_text(json.dumps({"jump_times": jumps}))
 
 
-def make_fleet(folder, n_records, samples):
+def make_fleet(folder, n_records, samples, distinct):
+    """``n_records`` Parquet records, copies in turn of ``distinct`` simulated ones (every fifth faulty)."""
     from rpinn.elimination import simulation as sim
     from rpinn.systems import load
     model = load("friction")
     dt = 1e-4
-    for i in range(n_records):
-        faults = [sim.parse_fault(f"f{1 + i % 3}=2.0@{0.5 * samples * dt:g}")] if i % 5 == 4 else []
+    base = []
+    for i in range(min(distinct, n_records)):
+        faults = [sim.parse_fault(f"f{1 + (i // 5) % 3}=2.0@{0.5 * samples * dt:g}")] if i % 5 == 4 else []
         r = sim.simulate(model, seed=i + 1, snr_db=50.0, t_end=samples * dt, dt=dt, faults=faults)
-        write(f"{folder}/r{i:03d}.parquet", r.t, {**r.inputs, **r.outputs}, r.jump_times)
-    return model
+        path = f"{folder}/base{i:03d}.parquet"
+        write(path, r.t, {**r.inputs, **r.outputs}, r.jump_times)
+        base.append(path)
+    for i in range(n_records):
+        src = base[i % len(base)]
+        shutil.copyfile(src, f"{folder}/fleet/r{i:03d}.parquet")
+        shutil.copyfile(src + ".json", f"{folder}/fleet/r{i:03d}.parquet.json")
+    return model, base[0]
 
 
 def long_record(path, nominal, n):
+    """``n`` samples: the nominal record's signals repeated, time running on; row groups of ROW_GROUP rows."""
     d = json.loads(Path(nominal + ".json").read_text())
     tab = pq.read_table(nominal)
     base = {c: tab.column(c).to_numpy() for c in tab.column_names}
     m = len(base["t"])
     dt = float(base["t"][1] - base["t"][0])
-    writer, jumps = None, {k: [] for k in d["jump_times"]}
-    for k in range(0, n, m):
-        size = min(m, n - k)
-        t = (np.arange(k, k + size) * dt)
-        cols = {c: base[c][:size] for c in base if c != "t"}
-        table = pa.table({"t": t, **cols})
-        writer = writer or pq.ParquetWriter(path, table.schema)
-        writer.write_table(table, row_group_size=1 << 20)
+    schema = pa.schema([(c, pa.float64()) for c in base])
+    jumps = {u: [] for u in d["jump_times"]}
+    with pq.ParquetWriter(path, schema) as writer:
+        for k in range(0, n, ROW_GROUP):
+            idx = np.arange(k, min(k + ROW_GROUP, n))
+            cols = {c: (idx * dt if c == "t" else base[c][idx % m]) for c in base}
+            writer.write_table(pa.table(cols, schema=schema), row_group_size=ROW_GROUP)
+    for start in range(0, n, m):
         for u, times in d["jump_times"].items():
-            jumps[u] += [k * dt + x for x in times if x < size * dt] + ([k * dt] if k else [])
-    writer.close()
+            # the tile's own jumps, and one where the repeated input restarts (unless it is continuous there)
+            jumps[u] += [start * dt + x for x in times if start + x / dt < n] + ([start * dt] if start else [])
     Path(path + ".json").write_text(json.dumps({"jump_times": {u: sorted(set(v)) for u, v in jumps.items()}}))
 
 
-CHILD = """
-import resource, sys, time
-from rpinn.systems import load
-from rpinn.elimination.fdi import ResidualGenerator, calibrate_generator
-from rpinn.elimination.fdi.chunked import diagnose_chunked
-from rpinn.elimination.fdi.fleet import load_record
-g = ResidualGenerator(load("friction").derive())
-cal = calibrate_generator(g, nominal=load_record(g, sys.argv[2]))
-t0 = time.perf_counter()
-rep = diagnose_chunked(g, sys.argv[1], cal)
-print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, rep.diagnosis.diagnosis)
-"""
+def tree_cpu(proc):
+    total = 0.0
+    for p in [proc, *proc.children(recursive=True)]:
+        try:
+            c = p.cpu_times()
+            total += c.user + c.system
+        except psutil.Error:
+            pass
+    return total
+
+
+def run_sampled(cmd):
+    """Run ``cmd``; (wall s, peak summed RSS of its process tree in MB, max child ru_maxrss MB, completed)."""
+    peak = [0]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    ps = psutil.Process(proc.pid)
+    done = threading.Event()
+
+    def sample():
+        while not done.is_set():
+            rss = 0
+            try:
+                for p in [ps, *ps.children(recursive=True)]:
+                    rss += p.memory_info().rss
+            except psutil.Error:
+                pass
+            peak[0] = max(peak[0], rss)
+            done.wait(0.1)
+    th = threading.Thread(target=sample, daemon=True)
+    th.start()
+    out, err = proc.communicate()
+    done.set()
+    th.join()
+    wall = time.perf_counter() - t0
+    maxrss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return wall, peak[0] / 2**20, maxrss, subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
+def speedup(folder, nominal, gen, table):
+    from rpinn.elimination.arr.fleet import fleet_client
+    from rpinn.elimination.fdi.fleet import diagnose_fleet
+    me = psutil.Process()
+    secs = {}
+    for workers in (1, 2):
+        with fleet_client(workers=workers, processes=True) as client:
+            diagnose_fleet(gen, sorted(glob.glob(f"{folder}/fleet/r*.parquet"))[:2], nominal, client=client,
+                           progress=False)  # warm the workers (imports, the scattered generator)
+            load0, cpu0 = os.getloadavg()[0], tree_cpu(me)
+            own0 = time.process_time()
+            t0 = time.perf_counter()
+            rows = diagnose_fleet(gen, f"{folder}/fleet/r*.parquet", nominal, client=client, progress=False)
+            secs[workers] = wall = time.perf_counter() - t0
+            own = time.process_time() - own0
+            worker_cpu = tree_cpu(me) - cpu0 - own
+            load1 = os.getloadavg()[0]
+        ok = sum(r["status"] == "ok" for r in rows)
+        found = sum(bool(r.get("diagnosis")) for r in rows)
+        table.append((f"library, {workers} worker{'s' if workers > 1 else ''}", f"{wall:.2f}",
+                      f"{worker_cpu:.2f}", f"{own:.2f}", f"{ok}/{len(rows)} ok, {found} diagnosed",
+                      f"{load0:.1f}/{load1:.1f}"))
+    return secs[1] / secs[2]
+
+
+def cli_runs(folder, nominal, table):
+    secs = {}
+    for workers in (1, 2):
+        load0 = os.getloadavg()[0]
+        wall, _, _, out = run_sampled([RPINN, "residuals", "friction", "--data", f"{folder}/fleet/r*.parquet",
+                                       "--calibrate", nominal, "--workers", str(workers),
+                                       "-o", f"{folder}/table{workers}.parquet"])
+        if out.returncode:
+            print(out.stderr[-2000:])
+            return None
+        secs[workers] = wall
+        rows = pq.read_table(f"{folder}/table{workers}.parquet").to_pylist()
+        ok = sum(r["status"] == "ok" for r in rows)
+        table.append((f"rpinn residuals, {workers} worker{'s' if workers > 1 else ''}", f"{wall:.2f}", "-", "-",
+                      f"{ok}/{len(rows)} ok", f"{load0:.1f}/{os.getloadavg()[0]:.1f}"))
+    return secs[1] / secs[2]
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--records", type=int, default=200)
     ap.add_argument("--samples", type=int, default=100_000)
-    ap.add_argument("--long", type=int, default=100_000_000)
+    ap.add_argument("--distinct", type=int, default=20, help="simulated records the fleet's files copy in turn")
+    ap.add_argument("--long", type=int, default=100_000_000, help="samples of the out-of-core record (0: skip)")
+    ap.add_argument("--cli", action=argparse.BooleanOptionalAction, default=True,
+                    help="also time `rpinn residuals` end to end on 1 and 2 workers")
+    ap.add_argument("--tmp", default=None, help="folder for the records (default: the system's temporary folder)")
     a = ap.parse_args()
-    from distributed import Client, LocalCluster
-
     from rpinn.elimination.fdi import ResidualGenerator
-    from rpinn.elimination.fdi.fleet import diagnose_fleet
-    with tempfile.TemporaryDirectory() as folder:
+    print(f"machine: {os.cpu_count()} cores, load average {' '.join(f'{x:.1f}' for x in os.getloadavg())} "
+          "(timings on a shared machine are inflated; compare CPU seconds)")
+    with tempfile.TemporaryDirectory(dir=a.tmp) as folder:
+        Path(folder, "fleet").mkdir()
         t0 = time.perf_counter()
-        model = make_fleet(folder, a.records, a.samples)
-        print(f"{a.records} records x {a.samples} samples simulated in {time.perf_counter() - t0:.1f} s")
+        model, nominal = make_fleet(folder, a.records, a.samples, a.distinct)
+        print(f"{a.records} records x {a.samples} samples ({min(a.distinct, a.records)} simulated, the rest copies) "
+              f"written in {time.perf_counter() - t0:.1f} s")
         gen = ResidualGenerator(model.derive())
-        nominal = f"{folder}/r000.parquet"
-        secs = {}
-        for workers in (1, 2):
-            with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                              silence_logs=40) as cluster, Client(cluster) as client:
-                diagnose_fleet(gen, [nominal], nominal, client=client, progress=False)  # warm the workers
-                t0 = time.perf_counter()
-                rows = diagnose_fleet(gen, f"{folder}/r*.parquet", nominal, client=client, progress=False)
-                secs[workers] = time.perf_counter() - t0
-            ok = sum(r["status"] == "ok" for r in rows)
-            found = sum(bool(r.get("diagnosis")) for r in rows)
-            print(f"{workers} worker(s): {secs[workers]:.2f} s, {ok}/{len(rows)} ok, {found} with a diagnosis")
-        print(f"speed-up 2 vs 1 workers: {secs[1] / secs[2]:.2f}x")
-        path = f"{folder}/long.parquet"
-        long_record(path, nominal, a.long)
-        out = subprocess.run([sys.executable, "-c", CHILD, path, nominal], capture_output=True, text=True)
-        if out.returncode:
-            print(out.stderr[-2000:])
-            return
-        sec, rss, diag = out.stdout.split(maxsplit=2)
-        print(f"out of core: {a.long:.0e} samples in {float(sec):.1f} s, peak RSS {float(rss):.0f} MB, "
-              f"diagnosis {diag.strip()}")
+        table = []
+        lib = speedup(folder, nominal, gen, table)
+        cli = cli_runs(folder, nominal, table) if a.cli else None
+        head = ("run", "wall s", "worker CPU s", "client CPU s", "rows", "load before/after")
+        widths = [max(len(str(r[i])) for r in [head, *table]) for i in range(len(head))]
+        print("\n" + "  ".join(h.ljust(w) for h, w in zip(head, widths)))
+        for r in table:
+            print("  ".join(str(c).ljust(w) for c, w in zip(r, widths)))
+        print(f"\nspeed-up 2 vs 1 workers (wall): library {lib:.2f}x" + (f", rpinn residuals {cli:.2f}x" if cli else "")
+              + "  (aim: >= 1.8x on 2 idle cores)")
+        if a.long:
+            path = f"{folder}/long.parquet"
+            t0 = time.perf_counter()
+            long_record(path, nominal, a.long)
+            size = os.path.getsize(path) / 2**30
+            print(f"\nout of core: {a.long:.3g} samples written in {time.perf_counter() - t0:.1f} s ({size:.2f} GiB)")
+            wall, peak, maxrss, out = run_sampled([RPINN, "residuals", "friction", "--data", path, "--calibrate",
+                                                   nominal, "--format", "json", "-o", f"{folder}/long.json"])
+            os.remove(path)
+            if out.returncode:
+                print(out.stderr[-2000:])
+                return
+            rep = json.loads(Path(f"{folder}/long.json").read_text())
+            print(f"rpinn residuals on it: {wall:.1f} s, peak RSS of the process tree {peak:.0f} MB "
+                  f"(largest child ru_maxrss {maxrss:.0f} MB; aim <= 1024 MB), diagnosis {rep['diagnosis'] or 'none'}")
 
 
 if __name__ == "__main__":

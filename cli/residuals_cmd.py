@@ -33,6 +33,11 @@ def residuals(system, data_path, nominal_path, fault_free_until, fmt, plots_dir,
     initial window of --data declared fault-free (--fault-free-until T), or by
     default nominal records simulated by the model at the sampling and noise
     level of --data (no sample of --data is used). The report says which.
+
+    A glob or a folder as --data is a fleet: one row per record (-o .parquet or
+    .csv), thresholds made once (without --calibrate: simulated at the first
+    record's sampling and noise level; rows of records that differ say so).
+    A Parquet record of more than 5e6 samples is diagnosed out of core.
     """
     from rpinn.elimination.fdi import diagnose, plots
     if nominal_path and fault_free_until is not None:
@@ -42,13 +47,19 @@ def residuals(system, data_path, nominal_path, fault_free_until, fmt, plots_dir,
     gen = O.generator(model, **fdi)
     if is_many(data_path) or (nominal_path and is_many(nominal_path)):
         from rpinn.elimination.fdi.fleet import diagnose_fleet
-        calibration = nominal_path if fault_free_until is None else None
-        return O.write_rows(diagnose_fleet(gen, data_path, calibration, scheduler=scheduler, workers=workers,
-                                           **O.rule(fdi)), output)
-    data = O.load_data(model, data_path, no_sidecar)
-    report = diagnose(gen, data, O.load_data(model, nominal_path, no_sidecar) if nominal_path else fault_free_until,
-                      model=model if fault_free_until is None else None, **O.rule(fdi))
-    if plots_dir:
-        plots.write_plots(report, plots_dir, plots.fault_times(data.meta))
+        return O.write_rows(diagnose_fleet(gen, data_path, nominal_path or fault_free_until, model=model,
+                                           scheduler=scheduler, workers=workers, **O.rule(fdi)), output)
+    from rpinn.elimination.fdi.fleet import diagnose_large, is_out_of_core
+    if is_out_of_core(data_path):  # one record larger than memory: chunked, no residual sample kept
+        if plots_dir:
+            raise DataError("--plots needs the residuals in memory; this record is diagnosed out of core",
+                            file=data_path, where="--plots", fix="drop --plots")
+        report = diagnose_large(gen, data_path, nominal_path or fault_free_until, model=model, **O.rule(fdi))
+    else:
+        data = O.load_data(model, data_path, no_sidecar)
+        report = diagnose(gen, data, O.load_data(model, nominal_path, no_sidecar) if nominal_path else fault_free_until,
+                          model=model if fault_free_until is None else None, **O.rule(fdi))
+        if plots_dir:
+            plots.write_plots(report, plots_dir, plots.fault_times(data.meta))
     O.write_output(json.dumps(report.to_dict(), indent=2) + "\n" if fmt == "json" else report.to_text(), output,
                    "the report")

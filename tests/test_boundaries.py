@@ -45,7 +45,7 @@ def test_static_imports(folder, forbidden):
 
 #: Third-party packages a contract module may import *inside a function* (never at module level):
 #: Parquet in the data-set reader, and the Dask scheduler and Parquet tables of the fleet helpers.
-CONTRACT_LAZY = {"dataset.py": {"pyarrow"}, "fleet.py": {"pyarrow", "distributed"}}
+CONTRACT_LAZY = {"dataset.py": {"pyarrow"}, "fleet.py": {"pyarrow", "distributed", "dask"}}
 
 
 def module_level_roots(path: Path) -> set[str]:

@@ -7,8 +7,11 @@ the contract stays stdlib + numpy.
 
 The cluster: a library function takes ``client`` (a ``dask.distributed.Client``), or
 ``scheduler`` (the address of a running scheduler), or neither: then a ``LocalCluster`` sized to
-the cores is started for the call and closed after it -- threads in this process for numpy work
-(``processes=False``), one single-threaded worker process per core for torch fits.
+the cores is started for the call and closed after it: one single-threaded worker process per core
+(``processes=True``, the default of residuals and fits: numpy's residual evaluation holds the GIL
+for part of its time, so threads of one process do not scale), or threads of this process
+(``processes=False``: no start-up, no pickling; for small fleets and tests). Worker processes are
+started without Dask's ``MALLOC_TRIM_THRESHOLD_`` (see :data:`WORKER_ENV_DROPPED`).
 """
 from __future__ import annotations
 
@@ -27,6 +30,13 @@ from .errors import DataError, RpinnError
 
 #: File suffixes a folder given as ``--data`` is searched for.
 RECORD_SUFFIXES = (".csv", ".npz", ".parquet")
+
+#: Variables of Dask's ``distributed.nanny.pre-spawn-environ`` left out of the worker processes that
+#: :func:`fleet_client` starts. ``MALLOC_TRIM_THRESHOLD_`` (Dask sets 65536) pins glibc's mmap
+#: threshold at its 128 KiB default, so every array of more than 16k doubles is a fresh ``mmap``
+#: whose pages are faulted in and zeroed again: the residual evaluation of a 1e5-sample record
+#: took 1.7x the CPU time of the same evaluation in the client process (bench/fleet.py).
+WORKER_ENV_DROPPED = ("MALLOC_TRIM_THRESHOLD_",)
 
 
 def is_many(spec: str | os.PathLike) -> bool:
@@ -75,8 +85,9 @@ def fleet_client(client: Any = None, *, scheduler: str | None = None, processes:
     """A ``dask.distributed.Client``: ``client`` as given, one connected to ``scheduler``, or a
     ``LocalCluster`` of ``workers`` (default: the cores) closed on exit.
 
-    ``processes=False``: one worker per core as threads of this process (numpy work, no pickling);
-    ``processes=True``: one single-threaded worker process per core (torch fits).
+    ``processes=True``: one single-threaded worker process per core (residuals, torch fits), started
+    without :data:`WORKER_ENV_DROPPED`; ``processes=False``: one worker per core as threads of this
+    process (no start-up, no pickling; the GIL limits the speed-up).
     """
     if client is not None:
         yield client
@@ -98,8 +109,13 @@ def fleet_client(client: Any = None, *, scheduler: str | None = None, processes:
             c.close()
         return
     n = int(workers or os.cpu_count() or 1)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
-                           silence_logs=40)
+    if n < 1:
+        raise DataError(f"{n} workers", where="--workers", fix="give at least 1 (default: the cores)")
+    import dask
+    # a None value is Dask's way of leaving a pre-spawn variable unset
+    with dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": None for k in WORKER_ENV_DROPPED}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=":0",
+                               silence_logs=40)
     c = Client(cluster)
     try:
         yield c
@@ -155,7 +171,9 @@ def map_records(client: Any, fn: Callable, items: Sequence[Any], *args, progress
 
     shared = dict(shared or {})
     if shared:
-        handles = client.scatter(list(shared.values()), broadcast=True)
+        # hash=False: keys of this call only (content-hashed keys are shared with an earlier call on the
+        # same client, whose release of them then cancels this call's tasks: 'lost dependencies')
+        handles = client.scatter(list(shared.values()), broadcast=True, hash=False)
         shared = dict(zip(shared, handles))
     futures = [client.submit(guarded, fn, item, *args, pure=False, **shared, **kwargs) for item in items]
     index = {f.key: i for i, f in enumerate(futures)}
@@ -232,5 +250,5 @@ def read_table_rows(path: str | os.PathLike) -> list[dict[str, Any]]:
         return list(csv.DictReader(fh))
 
 
-__all__ = ["RECORD_SUFFIXES", "is_many", "record_paths", "record_name", "fleet_client", "guarded", "Progress",
+__all__ = ["RECORD_SUFFIXES", "WORKER_ENV_DROPPED", "is_many", "record_paths", "record_name", "fleet_client", "guarded", "Progress",
            "map_records", "table_columns", "table_csv", "write_table", "read_table_rows"]

@@ -87,7 +87,10 @@ class ChunkSource:
                 jumps = sorted({float(x) for times in jt.values() for x in times})
 
         def blocks():
-            for batch in pq.ParquetFile(path).iter_batches(batch_size=chunk, columns=[tname, *names]):
+            # pre_buffer=False: with Arrow's read-ahead cache every batch read stays allocated until the
+            # file is closed (+14 MB a 2^20-row batch of 4 columns: 10^8 samples would need ~1.4 GB)
+            for batch in pq.ParquetFile(path, pre_buffer=False).iter_batches(batch_size=chunk,
+                                                                             columns=[tname, *names]):
                 cols = {c: batch.column(c).to_numpy().astype(np.float64) for c in [tname, *names]}
                 yield cols.pop(tname), cols
         return cls(meta.num_rows, blocks, path, jumps)

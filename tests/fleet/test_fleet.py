@@ -143,3 +143,113 @@ def test_tables_round_trip(tmp_path):
     assert back[0]["d"] == "f1;f2" and back[1]["x"] is None and back[1]["err"] == "boom"
     F.write_table(rows, tmp_path / "t.csv")
     assert F.read_table_rows(tmp_path / "t.csv")[1]["err"] == "boom"
+
+
+# -- fleet scale (issue 16): calibration of a fleet, the cluster, out of core -----------------------
+
+@pytest.fixture(scope="module")
+def early_dir(tmp_path_factory, model):
+    """A nominal record and one whose fault f3 starts at 10 % of it (inside a 25 % self-calibration)."""
+    from rpinn.elimination import simulation as sim
+    d = tmp_path_factory.mktemp("early")
+    sim.simulate(model, seed=14, snr_db=50.0, t_end=0.6).to_csv(str(d / "n0.csv"))
+    sim.simulate(model, seed=13, snr_db=50.0, t_end=0.6, faults=[sim.parse_fault("f3=2.0@0.06")]).to_csv(
+        str(d / "e3.csv"))
+    return d
+
+
+def test_fleet_default_calibration_is_simulated_and_sees_an_early_fault(early_dir, tmp_path, capsys):
+    from helpers import run_cli
+    out = tmp_path / "t.csv"
+    code, _, err = run_cli(["residuals", "friction", "--data", early_dir / "*.csv", "-o", out, "--workers", "1"],
+                           capsys)
+    assert code == 0, err
+    rows = {r["record"]: r for r in F.read_table_rows(out)}
+    assert all("simulated by the model" in r["calibration"] for r in rows.values())
+    assert "f3" in rows["e3"]["diagnosis"].split(";")
+    assert rows["n0"]["status"] == "ok" and not rows["n0"]["warnings"]
+
+
+def test_fleet_fault_free_until_is_each_records_window(fleet_dir, generator, client):
+    from rpinn.elimination.fdi import diagnose
+    from rpinn.elimination.fdi.fleet import diagnose_fleet, load_record, report_row
+    paths = [str(fleet_dir / "r0.csv"), str(fleet_dir / "r2.csv")]
+    rows = diagnose_fleet(generator, paths, 0.3, client=client, progress=False)
+    for path, row in zip(paths, rows):
+        single = report_row(diagnose(generator, load_record(generator, path), 0.3))
+        assert {k: row[k] for k in single} == single
+        assert row["checked_after"] == 0.3 and "t <= 0.3" in row["calibration"]
+
+
+def test_fleet_rows_say_when_a_record_is_noisier_than_the_calibration(early_dir, tmp_path, generator, model, client):
+    from rpinn.elimination import simulation as sim
+    from rpinn.elimination.fdi.fleet import diagnose_fleet
+    sim.simulate(model, seed=15, snr_db=25.0, t_end=0.6).to_csv(str(tmp_path / "noisy.csv"))
+    rows = diagnose_fleet(generator, [str(early_dir / "n0.csv"), str(tmp_path / "noisy.csv")], model=model,
+                          client=client, progress=False)
+    assert not rows[0]["warnings"]
+    assert "the noise on" in rows[1]["warnings"] and "n0.csv" in rows[1]["warnings"]
+
+
+def test_maps_on_one_client_keep_their_shared_values(client, generator):
+    """Two fleets in a row on one client, sharing the same objects: the second's scattered values
+    are its own (content-hashed keys were released by the first and its tasks cancelled)."""
+    for _ in range(3):
+        res = F.map_records(client, _arr_count, [1, 2, 3], progress=False, shared={"generator": generator})
+        assert [r.get("value") for r in res] == [len(generator.names) + i for i in (1, 2, 3)], res
+
+
+def _arr_count(item, generator):
+    return len(generator.names) + item
+
+
+def test_worker_processes_start_without_dask_malloc_trim():
+    import os
+    with F.fleet_client(workers=1, processes=True) as c:
+        env = c.run(lambda: {k: os.environ.get(k) for k in (*F.WORKER_ENV_DROPPED, "OMP_NUM_THREADS")})
+    (got,) = env.values()
+    assert got == {"MALLOC_TRIM_THRESHOLD_": None, "OMP_NUM_THREADS": "1"}
+
+
+def test_parquet_blocks_do_not_accumulate(tmp_path):
+    """Reading a record by row batches keeps about one batch allocated (Arrow's read-ahead cache kept
+    every batch read until the file was closed)."""
+    from rpinn.elimination.fdi.chunked import ChunkSource
+    n, batch = 1_600_000, 50_000
+    t = np.arange(n) * 1e-3
+    pq.write_table(pa.table({"t": t, "a": np.sin(t), "b": np.cos(t)}), str(tmp_path / "r.parquet"),
+                   row_group_size=batch)
+    src = ChunkSource.parquet(str(tmp_path / "r.parquet"), ["a", "b"], chunk=batch)
+    base, peak, seen = pa.total_allocated_bytes(), 0, 0
+    for bt, cols in src.blocks():
+        seen += len(bt)
+        peak = max(peak, pa.total_allocated_bytes() - base)
+    assert seen == n
+    assert peak < 8 * 3 * 8 * batch, peak  # 8 batches of 3 columns; the whole is 32 batches
+
+
+def test_cli_one_large_record_out_of_core(fleet_dir, model, generator, monkeypatch, capsys):
+    """`rpinn residuals` on one Parquet record over MAX_IN_MEMORY: never loaded whole, thresholds simulated
+    by the model as in memory, the report equal to the in-memory one."""
+    from helpers import run_cli
+
+    import rpinn.cli.options as O
+    from rpinn.elimination.fdi import diagnose
+    from rpinn.elimination.fdi import fleet as FF
+    path = str(fleet_dir / "r2.parquet")
+    expected = diagnose(generator, model.load_data(path), None, model=model).to_dict()
+    monkeypatch.setattr(FF, "MAX_IN_MEMORY", 1000)
+
+    def whole(*a, **k):
+        raise AssertionError("the record was loaded whole")
+    monkeypatch.setattr(O, "load_data", whole)
+    code, out, err = run_cli(["residuals", "friction", "--data", path, "--format", "json"], capsys)
+    assert code == 0, err
+    got = json.loads(out)
+    assert got["diagnosis"] == expected["diagnosis"] and got["calibration"]["source"].startswith(
+        expected["calibration"]["source"].split(" (")[0])
+    for name, a in expected["arrs"].items():
+        for k, v in a.items():
+            assert got["arrs"][name][k] == (pytest.approx(v, rel=1e-9) if isinstance(v, float) else v), (name, k)
+    code, _, err = run_cli(["residuals", "friction", "--data", path, "--plots", fleet_dir / "p"], capsys)
+    assert code == 1 and "out of core" in err and "--plots" in err
