@@ -28,7 +28,12 @@ a killed run prints ``timeout``. Columns: seconds, number of relations and
 their sizes (terms), the ratio of the method's time to DA's (``/DA``) and the
 naive baseline's time divided by the method's (``naive/``, a lower bound when
 the baseline timed out). For whole-model problems the ``agree`` column says
-whether the method's io-equations equal DA's up to constant factors.
+whether the method's io-equations equal DA's up to constant factors; the
+``exact`` column (``--check``) whether every relation a method returned vanishes
+at exact sample points of the model's trajectories
+(:func:`rpinn.elimination.check.vanishes`: a true relation evaluates to exactly
+zero there, a wrong one to a non-zero rational), checked in a child process
+with the method cap.
 """
 from __future__ import annotations
 
@@ -47,6 +52,7 @@ import da_oracle  # noqa: E402
 import sympy as sp  # noqa: E402
 
 from rpinn.elimination.canonical import same_up_to_factor  # noqa: E402
+from rpinn.elimination.check import vanishes  # noqa: E402
 from rpinn.elimination.jets import prolong, split  # noqa: E402
 from rpinn.elimination.methods import REGISTRY  # noqa: E402
 from rpinn.elimination.methods.base import Budget, EliminationProblem  # noqa: E402
@@ -194,13 +200,15 @@ def main(argv=None):
     ap.add_argument("--method-cap", type=float, default=60.0, help="cap per method run, seconds")
     ap.add_argument("--no-naive", action="store_true", help="skip the naive baseline")
     ap.add_argument("--whole-only", action="store_true", help="only whole-model problems")
+    ap.add_argument("--check", action="store_true",
+                    help="exact vanishing test of every relation found (column exact)")
     args = ap.parse_args(argv)
     has_da = da_oracle.available()
     default = default_methods()
     summary: dict[str, dict[str, list]] = {}
     t_start = time.perf_counter()
     header = (f"{'model':<16} {'problem':<7} {'method':<11} {'seconds':>9} {'relations (terms)':<22} "
-              f"{'/DA':>8} {'naive/':>8} {'agree':>5}")
+              f"{'/DA':>8} {'naive/':>8} {'agree':>5} {'exact':>5}")
     print(header)
     print("-" * len(header))
     for mname, loader in models(args.models):
@@ -228,7 +236,7 @@ def main(argv=None):
                                         else "time")
                 elif status == "error":
                     rel = str(info)[:22]
-                vs_da = vs_naive = agree = ""
+                vs_da = vs_naive = agree = exact = ""
                 if name in REGISTRY and status == "ok":
                     if ref[0] == "ok" and ref[1] > 0:
                         vs_da = f"{dt / ref[1]:8.2f}"
@@ -238,11 +246,13 @@ def main(argv=None):
                         vs_naive = f">{args.cap / dt:7.0f}"
                     if label == "whole" and ref[0] == "ok":
                         agree = "yes" if _agree(model, info, ref[2]) else "NO"
+                    if args.check:
+                        exact = _exact(model, info, args.method_cap)
                     summary.setdefault(name, {}).setdefault(mname, []).append((label, dt))
                 elif name in REGISTRY:
                     summary.setdefault(name, {}).setdefault(mname, []).append((label, status))
                 print(f"{mname:<16} {label:<7} {name:<11} {fmt_time(status, dt)} {rel:<22} {vs_da:>8} "
-                      f"{vs_naive:>8} {agree:>5}", flush=True)
+                      f"{vs_naive:>8} {agree:>5} {exact:>5}", flush=True)
     print()
     print("Which models each method solves (all problems, worst time):")
     for name in REGISTRY:
@@ -255,6 +265,14 @@ def main(argv=None):
         print(f"  {name:<11} " + "; ".join(cells))
     print(f"default method: {default[0]} per MSO, {default[1]} for the whole model; "
           f"total benchmark time {time.perf_counter() - t_start:.0f} s")
+
+
+def _exact(model, rels, cap):
+    """``yes`` when every relation vanishes at exact trajectory points, ``NO`` otherwise, ``-`` when undecided."""
+    status, _dt, info = timed(lambda: [sp.Integer(int(vanishes(model, r).holds)) for r in rels], cap)
+    if status != "ok":
+        return "-"
+    return "yes" if all(int(v) for v in info) else "NO"
 
 
 def _agree(model, ours, theirs):
