@@ -35,7 +35,8 @@ from ...canonical import canonical_of
 from ...jets import jets_in
 from ...ring import JetRing, OrderOverflow
 from ..base import EliminationMethod, EliminationProblem, register
-from .charset import MAX_BRANCHES, BranchLimit, Hooks, Inconsistent, decompose
+from . import charset
+from .charset import BranchLimit, Hooks, Inconsistent, decompose
 from .ranking import Ranking
 from .reduction import ChainElement
 
@@ -176,8 +177,8 @@ class Ritt(EliminationMethod):
                                           detail=f": {exc.name} needed to order {exc.order}") from None
                 top = min(cap, 2 * top)
             except BranchLimit as exc:
-                raise budget_exceeded(f"splitting needed more than {MAX_BRANCHES} branches", where=clock.what,
-                                      detail=f" ({exc.n} opened)",
+                raise budget_exceeded(f"splitting needed more than {charset.MAX_BRANCHES} branches",
+                                      where=clock.what, detail=f" ({exc.n} opened)",
                                       fix="try another --method, or ritt with factor: false") from None
             except Inconsistent as exc:
                 raise EliminationError(

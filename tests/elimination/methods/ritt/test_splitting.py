@@ -5,11 +5,15 @@ from pathlib import Path
 
 import sympy as sp
 
+import pytest
+
+from rpinn.elimination.arr import BudgetExceededError
 from rpinn.elimination.canonical import same_up_to_factor
 from rpinn.elimination.check import vanishes
 from rpinn.elimination.jets import jet
 from rpinn.elimination.methods.base import EliminationProblem
 from rpinn.elimination.methods.ritt import Ritt
+from rpinn.elimination.methods.ritt import charset
 from rpinn.elimination.methods.ritt.charset import characteristic_set, decompose
 from rpinn.elimination.methods.ritt.ranking import Ranking
 from rpinn.elimination.model import load_model
@@ -103,3 +107,11 @@ def test_seir_whole_model_io_equation_is_not_a_multiple():
     assert len(facs) == 1 and facs[0][1] == 1
     assert vanishes(m, r).holds
     assert sp.degree(r, jet("y2", 0)) == 1 and len(sp.Add.make_args(r)) == 10
+
+
+def test_the_number_of_branches_is_bounded(monkeypatch):
+    """Splitting past the branch limit is a budget error naming it, not an endless search."""
+    monkeypatch.setattr(charset, "MAX_BRANCHES", 1)
+    m = _seir2()
+    with pytest.raises(BudgetExceededError, match="more than 1 branches"):
+        Ritt().eliminate(EliminationProblem(m, "MSO1", ("e1", "e2", "e3", "e5", "y1")))
