@@ -276,9 +276,11 @@ def _run(ring, ranking, b: Branch, originals, hooks, factor):
             if not factor:
                 f = ring.primitive(r, full=True)
             else:
-                state = (len(b.chain), tuple(str(e.poly) for e in b.chain), len(b.nonzero))
-                nz = known(state)
-                facs = [f for f in _factors(ring, r) if str(f) not in nz]
+                plain = {str(h) for h in b.nonzero}
+                facs = [f for f in _factors(ring, r) if str(f) not in plain]
+                if len(facs) > 1:   # only then are the inequations reduced by the chain (costly)
+                    nz = known((tuple(id(e) for e in b.chain), len(b.nonzero)))
+                    facs = [f for f in facs if str(f) not in nz]
                 if not facs:
                     raise Inconsistent(r)   # a product of non-zero factors cannot vanish on this branch
                 if len(facs) > 1:
@@ -301,9 +303,10 @@ def _run(ring, ranking, b: Branch, originals, hooks, factor):
                         continue
                     if ring.jets_free(hr):
                         continue
-                    state = (len(b.chain), tuple(str(e.poly) for e in b.chain), len(b.nonzero))
-                    nz = known(state)
-                    new = [g for g in _factors(ring, hr) if str(g) not in nz]
+                    # compared with the inequations as they are (a needless zero branch costs
+                    # nothing unless it is explored)
+                    plain = {str(g) for g in b.nonzero}
+                    new = [g for g in _factors(ring, hr) if str(g) not in plain]
                     if new:
                         z = Branch(list(b.chain), list(b.nonzero), list(b.queue) + [hr, f], b.zero_split + 1)
                         zero.append(z)
