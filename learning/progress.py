@@ -7,6 +7,7 @@ epochs the trainer (:class:`rpinn.learning.optim.Trainer`) can record in it for 
 """
 from __future__ import annotations
 
+import functools
 import inspect
 import sys
 import time
@@ -17,6 +18,7 @@ PLAIN_INTERVAL = 5.0
 BAR_INTERVAL = 0.1
 
 
+@functools.lru_cache(maxsize=None)
 def _lbfgs_epochs_per_record() -> int:
     """Iterations per recorded L-BFGS epoch: the trainer's own default, read from its signature."""
     from .optim import Trainer
