@@ -94,7 +94,7 @@ class ProgressBar:
         self.budget = budget or (lambda stage: None)
         self.clock = clock
         self._t0 = clock()
-        self._last = self._t0
+        self._last = self._t_epoch = self._t0
         self._drawn = False
         self._stage = None
         self._stage_start = 0
@@ -111,7 +111,7 @@ class ProgressBar:
         self._epoch = epoch
         if not self.enabled:
             return
-        now = self.clock()
+        now = self._t_epoch = self.clock()
         if now - self._last < self.interval:
             return
         self._last = now
@@ -144,5 +144,6 @@ class ProgressBar:
         if self.tty:
             self.stream.write("\n")
         else:
-            self.stream.write(f"[done] {self._epoch} epochs in {self.clock() - self._t0:.0f} s\n")
+            # the training's time: what runs after the last epoch (the output-error refinement) is not an epoch
+            self.stream.write(f"[done] {self._epoch} training epochs in {self._t_epoch - self._t0:.0f} s\n")
         self.stream.flush()

@@ -65,7 +65,7 @@ def test_plain_progress_lines_with_counters_within_their_totals(learned):
         assert k == per_stage[stage] <= n                 # the counter counts the stage's real epochs
     assert last["joint"][1] == CONFIG["epochs"] and last["warm-up"][1] == CONFIG["warmup_epochs"]
     assert last["joint L-BFGS"][1] == CONFIG["lbfgs_iters"] // 25      # the trainer's 25 iterations per epoch
-    assert f"[done] {result['epochs']} epochs" in err
+    assert f"[done] {result['epochs']} training epochs in " in err
 
 
 def test_loss_figure_draws_the_minimised_total_and_each_term(learned):
@@ -97,7 +97,8 @@ def test_plain_lines_every_interval_and_a_final_line():
     for epoch in range(1, 101):
         now[0] = epoch * 0.5                                # an epoch every half second: a line every 10 epochs
         bar("warm-up", epoch, 1.0 / epoch, {"loss_y": 1.0 / epoch}, {"a": 1.0})
+    now[0] = 80.0                                           # what follows the training is not counted
     bar.close()
     lines = s.getvalue().splitlines()
     assert [ln.split(",")[0] for ln in lines[:-1]] == [f"[warm-up] epoch {k}/100" for k in range(10, 101, 10)]
-    assert lines[-1] == "[done] 100 epochs in 50 s" and "\r" not in s.getvalue()
+    assert lines[-1] == "[done] 100 training epochs in 50 s" and "\r" not in s.getvalue()
