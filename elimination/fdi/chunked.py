@@ -40,7 +40,7 @@ from .residuals import ResidualGenerator, Residuals
 from .thresholds import Alarm, Calibration
 
 #: Samples per block when reading a Parquet record.
-CHUNK = 1 << 20
+CHUNK = 1 << 18
 _BINS = 1 << 16
 _COLLECT = 1 << 21
 _MAD = 1.482602218505602
@@ -166,26 +166,75 @@ class Spill:
         return np.memmap(self.path, dtype=self.dtype, mode="r", shape=(self.n,))
 
 
-def kth(spill: Spill, k: int) -> float:
-    """The ``k``-th smallest value (0-based) of a spill, exactly, by histogram refinement."""
-    lo, hi, closed = spill.lo, spill.hi, True
-    while True:
+def _bins(x: np.ndarray, lo: float, scale: float) -> np.ndarray:
+    """Bin of each value of ``x`` (all in ``[lo, hi]``): ``floor((x - lo) * scale)``, capped. Rounded
+    subtraction and multiplication by ``scale > 0`` are monotone, so every bin holds a contiguous
+    range of values and the counts below a bin are exact."""
+    return np.minimum(((x - lo) * scale).astype(np.int64), _BINS - 1)
+
+
+def _distinct(spill: Spill, lo: float, hi: float, below: int, ks) -> dict[int, float]:
+    """Order statistics ``ks`` among the distinct values of ``[lo, hi]`` (few: the range is a handful of floats)."""
+    vals, counts = np.unique(np.concatenate([x[(x >= lo) & (x <= hi)] for x in spill.blocks()]), return_counts=True)
+    cum = below + np.cumsum(counts)
+    return {k: float(vals[int(np.searchsorted(cum, k, side="right"))]) for k in ks}
+
+
+def order_statistics(spill: Spill, ks) -> dict[int, float]:
+    """The ``k``-th smallest values (0-based) of a spill for every ``k`` in ``ks``, exactly.
+
+    Histogram refinement: one pass counts the values of the current range ``[lo, hi]`` in
+    :data:`_BINS` equal bins (found by arithmetic, not search), a second pass collects the values of
+    the bin holding ``k`` (when at most :data:`_COLLECT`; sorted, indexed) or that bin's least and
+    largest value, the range of the next round. Order statistics in one bin share the passes.
+    """
+    out: dict[int, float] = {}
+    rounds = [(spill.lo, spill.hi, 0, sorted(set(int(k) for k in ks)))]
+    while rounds:
+        lo, hi, below, group = rounds.pop()
         if lo == hi:
-            return lo
-        edges = np.linspace(lo, hi, _BINS + 1)
-        counts, below = np.zeros(_BINS, dtype=np.int64), 0
+            out.update(dict.fromkeys(group, lo))
+            continue
+        scale = _BINS / (hi - lo)
+        if not math.isfinite(scale) or scale == 0:  # a range of a few adjacent floats, or an overflow
+            out.update(_distinct(spill, lo, hi, below, group))
+            continue
+        counts = np.zeros(_BINS, dtype=np.int64)
         for x in spill.blocks():
-            below += int(np.count_nonzero(x < lo))
-            x = x[(x >= lo) & ((x <= hi) if closed else (x < hi))]
-            counts += np.bincount(np.clip(np.searchsorted(edges, x, side="right") - 1, 0, _BINS - 1),
-                                  minlength=_BINS)
+            sel = x[(x >= lo) & (x <= hi)]
+            counts += np.bincount(_bins(sel, lo, scale), minlength=_BINS)
         cum = below + np.cumsum(counts)
-        b = int(np.searchsorted(cum, k, side="right"))
-        below = int(cum[b] - counts[b])
-        lo, hi, closed = float(edges[b]), float(edges[b + 1]), closed and b == _BINS - 1
-        if counts[b] <= _COLLECT:
-            got = [x[(x >= lo) & ((x <= hi) if closed else (x < hi))] for x in spill.blocks()]
-            return float(np.sort(np.concatenate(got))[k - below])
+        wanted: dict[int, list[int]] = {}
+        for k in group:
+            wanted.setdefault(int(np.searchsorted(cum, k, side="right")), []).append(k)
+        got = {b: [] for b in wanted}
+        span = {b: [math.inf, -math.inf] for b in wanted}
+        for x in spill.blocks():
+            sel = x[(x >= lo) & (x <= hi)]
+            idx = _bins(sel, lo, scale)
+            for b in wanted:
+                v = sel[idx == b]
+                if not v.size:
+                    continue
+                if counts[b] <= _COLLECT:
+                    got[b].append(v)
+                else:
+                    span[b] = [min(span[b][0], float(v.min())), max(span[b][1], float(v.max()))]
+        for b, ks_b in wanted.items():
+            start = int(cum[b] - counts[b])
+            if counts[b] <= _COLLECT:
+                v = np.sort(np.concatenate(got[b]))
+                out.update({k: float(v[k - start]) for k in ks_b})
+            elif span[b] == [lo, hi]:  # no narrower (only where hi - lo overflows): count distinct values
+                out.update(_distinct(spill, lo, hi, start, ks_b))
+            else:
+                rounds.append((span[b][0], span[b][1], start, ks_b))
+    return out
+
+
+def kth(spill: Spill, k: int) -> float:
+    """The ``k``-th smallest value (0-based) of a spill, exactly (:func:`order_statistics`)."""
+    return order_statistics(spill, [k])[k]
 
 
 def median(spill: Spill) -> float:
@@ -193,7 +242,8 @@ def median(spill: Spill) -> float:
     if spill.n == 0:
         return math.nan
     a, b = (spill.n - 1) // 2, spill.n // 2
-    return float(np.median(np.array([kth(spill, a)] if a == b else [kth(spill, a), kth(spill, b)])))
+    v = order_statistics(spill, [a, b])
+    return float(np.median(np.array([v[a]] if a == b else [v[a], v[b]])))
 
 
 def _deviations(spill: Spill, centre: float, folder: str, name: str) -> Spill:
@@ -386,4 +436,4 @@ def diagnose_chunked(generator: ResidualGenerator, source: ChunkSource | str, ca
                      parameters=dict(generator.parameters), checked_after=after)
 
 
-__all__ = ["CHUNK", "ChunkSource", "with_halo", "Spill", "kth", "median", "evaluate_chunked", "diagnose_chunked"]
+__all__ = ["CHUNK", "ChunkSource", "with_halo", "Spill", "order_statistics", "kth", "median", "evaluate_chunked", "diagnose_chunked"]

@@ -253,3 +253,22 @@ def test_cli_one_large_record_out_of_core(fleet_dir, model, generator, monkeypat
             assert got["arrs"][name][k] == (pytest.approx(v, rel=1e-9) if isinstance(v, float) else v), (name, k)
     code, _, err = run_cli(["residuals", "friction", "--data", path, "--plots", fleet_dir / "p"], capsys)
     assert code == 1 and "out of core" in err and "--plots" in err
+
+
+def test_order_statistics_exact_through_refinement_rounds(tmp_path, monkeypatch):
+    """Small bins and a small collect limit force several refinement rounds: every order statistic
+    (ties, heavy tails, both ends) equals the sorted array's."""
+    from rpinn.elimination.fdi import chunked as C
+    monkeypatch.setattr(C, "_BINS", 16)
+    monkeypatch.setattr(C, "_COLLECT", 40)
+    rng = np.random.default_rng(1)
+    x = np.concatenate([rng.standard_normal(3000) ** 5, np.full(500, 0.25), rng.integers(-3, 3, 500) * 1e-300])
+    rng.shuffle(x)
+    s = C.Spill(str(tmp_path), "x")
+    for part in np.array_split(x, 9):
+        s.append(part)
+    s.close()
+    ks = [0, 1, 17, 1999, 2000, 2500, 3999 - 1, len(x) - 1]
+    got = C.order_statistics(s, ks)
+    assert got == {k: float(np.sort(x)[k]) for k in ks}
+    assert C.median(s) == np.median(x)
