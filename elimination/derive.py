@@ -223,6 +223,8 @@ def _solve(problem: EliminationProblem, chosen, budget: Budget):
     # every method was tried: "try another --method" no longer helps, raising what ran out may
     fixes = [e.fix.replace(", or try another --method", "") for e in errors
              if e.fix and e.fix != "try another --method"]
+    if problem.plan is not None:
+        fixes.append("the whole model (--whole-model) may succeed where its MSOs do not")
     cls = BudgetExceededError if budget_only else EliminationError
     err = cls("no method of the portfolio succeeded (" + "; ".join(f"{a['method']}: {e.what}"
                                                                  for a, e in zip(attempts, errors)) + ")",
@@ -243,7 +245,8 @@ def _nothing_found(model: Model, method: str, failures: list[dict[str, str]],
         return errors[0]
     budget_only = all(isinstance(e, BudgetExceededError) for e in errors)
     whats = "; ".join(f"{f['mso']}: {e.what}" for f, e in zip(failures, errors))
-    fixes = list(dict.fromkeys(e.fix for e in errors if e.fix))
-    fixes.append("the whole model (--whole-model) may succeed where its MSOs do not")
+    hint = "the whole model (--whole-model) may succeed where its MSOs do not"
+    fixes = [f.replace("; " + hint, "").replace(hint, "") for f in (e.fix for e in errors if e.fix)]
+    fixes = list(dict.fromkeys(f for f in fixes if f)) + [hint]
     cls = BudgetExceededError if budget_only else EliminationError
     return cls(f"no MSO gave an ARR ({whats})", file=model.path, where=method, fix="; ".join(fixes))
