@@ -255,13 +255,14 @@ def _run(ring, ranking, b: Branch, originals, hooks, factor):
     ``b`` itself first when it goes on); ``zero``: branches with one more.
     """
     red = _reducer(ring, ranking, hooks)
-    nz_cache: dict = {}
+    cache: list = [None, -1, None]   # the chain (its elements), the number of inequations, the set
 
-    def known(chain_id):
-        if chain_id not in nz_cache:
-            nz_cache.clear()
-            nz_cache[chain_id] = _known_nonzero(ring, red, b)
-        return nz_cache[chain_id]
+    def known():
+        chain, n, value = cache
+        if (value is None or n != len(b.nonzero) or len(chain) != len(b.chain)
+                or any(x is not y for x, y in zip(chain, b.chain))):
+            cache[:] = [list(b.chain), len(b.nonzero), _known_nonzero(ring, red, b)]
+        return cache[2]
 
     while True:
         while b.queue:
@@ -279,7 +280,7 @@ def _run(ring, ranking, b: Branch, originals, hooks, factor):
                 plain = {str(h) for h in b.nonzero}
                 facs = [f for f in _factors(ring, r) if str(f) not in plain]
                 if len(facs) > 1:   # only then are the inequations reduced by the chain (costly)
-                    nz = known((tuple(id(e) for e in b.chain), len(b.nonzero)))
+                    nz = known()
                     facs = [f for f in facs if str(f) not in nz]
                 if not facs:
                     raise Inconsistent(r)   # a product of non-zero factors cannot vanish on this branch
