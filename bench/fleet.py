@@ -16,7 +16,8 @@ What is measured, and how:
   ``diagnose_fleet`` over all records with ``--calibrate`` one nominal record (calibrated once, on
   the client, inside the timed span). Wall time, and the CPU seconds of the worker processes and of
   this process (the client and scheduler) -- on a machine shared with other work the wall-time
-  speed-up says little, the CPU seconds say whether the work itself grew.
+  speed-up says little, the CPU seconds say whether the work itself grew. ``--threads`` adds the
+  same for worker threads of this process (``processes=False``).
 - **end to end** (``--cli``): ``rpinn residuals friction --data 'DIR/*.parquet' --calibrate NOMINAL
   --workers N -o table.parquet`` as a subprocess (derivation from the cache, cluster start-up included).
 - **out of core**: a ``--long``-sample record, the nominal record's signals repeated with the time
@@ -135,13 +136,14 @@ def run_sampled(cmd):
     return wall, peak[0] / 2**20, maxrss, subprocess.CompletedProcess(cmd, proc.returncode, out, err)
 
 
-def speedup(folder, nominal, gen, table):
+def speedup(folder, nominal, gen, table, processes=True):
     from rpinn.elimination.arr.fleet import fleet_client
     from rpinn.elimination.fdi.fleet import diagnose_fleet
     me = psutil.Process()
     secs = {}
+    kind = "worker process" if processes else "worker thread"
     for workers in (1, 2):
-        with fleet_client(workers=workers, processes=True) as client:
+        with fleet_client(workers=workers, processes=processes) as client:
             diagnose_fleet(gen, sorted(glob.glob(f"{folder}/fleet/r*.parquet"))[:2], nominal, client=client,
                            progress=False)  # warm the workers (imports, the scattered generator)
             load0, cpu0 = os.getloadavg()[0], tree_cpu(me)
@@ -154,7 +156,8 @@ def speedup(folder, nominal, gen, table):
             load1 = os.getloadavg()[0]
         ok = sum(r["status"] == "ok" for r in rows)
         found = sum(bool(r.get("diagnosis")) for r in rows)
-        table.append((f"library, {workers} worker{'s' if workers > 1 else ''}", f"{wall:.2f}",
+        table.append((f"library, {workers} {kind}{'es' if workers > 1 and processes else 's' if workers > 1 else ''}",
+                      f"{wall:.2f}",
                       f"{worker_cpu:.2f}", f"{own:.2f}", f"{ok}/{len(rows)} ok, {found} diagnosed",
                       f"{load0:.1f}/{load1:.1f}"))
     return secs[1] / secs[2]
@@ -186,6 +189,8 @@ def main():
     ap.add_argument("--long", type=int, default=100_000_000, help="samples of the out-of-core record (0: skip)")
     ap.add_argument("--cli", action=argparse.BooleanOptionalAction, default=True,
                     help="also time `rpinn residuals` end to end on 1 and 2 workers")
+    ap.add_argument("--threads", action="store_true",
+                    help="also time worker threads of this process (processes=False) on 1 and 2 workers")
     ap.add_argument("--tmp", default=None, help="folder for the records (default: the system's temporary folder)")
     a = ap.parse_args()
     from rpinn.elimination.fdi import ResidualGenerator
@@ -200,6 +205,7 @@ def main():
         gen = ResidualGenerator(model.derive())
         table = []
         lib = speedup(folder, nominal, gen, table)
+        threads = speedup(folder, nominal, gen, table, processes=False) if a.threads else None
         cli = cli_runs(folder, nominal, table) if a.cli else None
         head = ("run", "wall s", "worker CPU s", "client CPU s", "rows", "load before/after")
         widths = [max(len(str(r[i])) for r in [head, *table]) for i in range(len(head))]
@@ -207,7 +213,7 @@ def main():
         for r in table:
             print("  ".join(str(c).ljust(w) for c, w in zip(r, widths)))
         print(f"\nspeed-up 2 vs 1 workers (wall): library {lib:.2f}x" + (f", rpinn residuals {cli:.2f}x" if cli else "")
-              + "  (aim: >= 1.8x on 2 idle cores)")
+              + (f", threads {threads:.2f}x" if threads else "") + "  (aim: >= 1.8x on 2 idle cores)")
         if a.long:
             path = f"{folder}/long.parquet"
             t0 = time.perf_counter()

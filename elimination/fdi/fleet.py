@@ -94,19 +94,19 @@ def report_row(report: FdiReport) -> dict[str, Any]:
 
 def reference_mismatch(report: FdiReport, dt: float | None, reference: dict[str, Any] | None) -> list[str]:
     """Where a record (its report, its sampling interval ``dt``) differs from the record the
-    model-simulated thresholds were made for: ``dt`` by more than :data:`DT_MISMATCH` relative, or a
-    noise level by more than :data:`NOISE_MISMATCH` times."""
+    thresholds were made for (simulated like it, or calibrated on it): ``dt`` by more than
+    :data:`DT_MISMATCH` relative, or a noise level by more than :data:`NOISE_MISMATCH` times."""
     if not reference:
         return []
     out = []
-    if dt and abs(dt - reference["dt"]) > DT_MISMATCH * reference["dt"]:
-        out.append(f"sampled at dt={dt:g}, the thresholds were simulated at dt={reference['dt']:g} "
-                   "(calibrate this record on its own, or pass --calibrate)")
+    if dt and reference["dt"] and abs(dt - reference["dt"]) > DT_MISMATCH * reference["dt"]:
+        out.append(f"sampled at dt={dt:g}, the thresholds were made at dt={reference['dt']:g} for "
+                   f"{reference['path']} (calibrate on a record like this one)")
     for x, s_ref in sorted((reference.get("noise") or {}).items()):
         s = (report.residuals.noise or {}).get(x)
         if s and s_ref and not 1.0 / NOISE_MISMATCH <= s / s_ref <= NOISE_MISMATCH:
             out.append(f"the noise on {x} is {s / s_ref:.3g} x that of {reference['path']}, which the thresholds "
-                       "were simulated for (calibrate this record on its own, or pass --calibrate)")
+                       "were made for (calibrate on a record of this noise level)")
     return out
 
 
@@ -158,13 +158,21 @@ def pooled_calibration(generator: ResidualGenerator, records: Sequence[Any], *, 
         k: v for k, v in rule.items() if k in ("quantile", "margin", "persistence")})
 
 
+def record_reference(generator: ResidualGenerator, record: Any, path: str) -> dict[str, Any]:
+    """``{"dt", "noise", "path"}`` of the record thresholds were made for (:func:`reference_mismatch`)."""
+    from . import kernels as K
+    t, cols, _, _ = generator.read(record)
+    n = min(len(t), MODEL_MAX_SAMPLES)
+    return {"dt": float((t[n - 1] - t[0]) / (n - 1)) if n > 1 else 0.0, "path": path,
+            "noise": {x: K.noise_level(cols[x], t)[0] for x in generator.orders}}
+
+
 def model_calibration(generator: ResidualGenerator, model: Any, paths: Sequence[str], *, rule: dict | None = None,
                       max_samples: int | None = None) -> tuple[Calibration, dict[str, Any]]:
     """Thresholds from nominal records simulated by ``model`` (:func:`calibrate_from_model`) at the
     sampling and noise level of the first readable record of ``paths`` (at most its first
     :data:`MODEL_MAX_SAMPLES` samples are read), once for the whole fleet; and the reference
     (``dt``, ``noise``, ``path``) every record is compared with (:func:`reference_mismatch`)."""
-    from . import kernels as K
     first_error = None
     for path in paths:
         try:
@@ -172,12 +180,7 @@ def model_calibration(generator: ResidualGenerator, model: Any, paths: Sequence[
         except DataError as exc:
             first_error = first_error or exc
             continue
-        cal = calibrate_from_model(generator, model, rec, **dict(rule or {}))
-        t, cols, _, _ = generator.read(rec)
-        n = min(len(t), MODEL_MAX_SAMPLES)
-        ref = {"dt": float((t[n - 1] - t[0]) / (n - 1)), "path": path,
-               "noise": {x: K.noise_level(cols[x], t)[0] for x in generator.orders}}
-        return cal, ref
+        return calibrate_from_model(generator, model, rec, **dict(rule or {})), record_reference(generator, rec, path)
     raise DataError(f"no record of the fleet can be read to simulate nominal records like it ({first_error})",
                     fix="pass --calibrate NOMINAL (a fault-free record)")
 
@@ -186,7 +189,7 @@ def resolve_calibration(generator: ResidualGenerator, paths: Sequence[str], cali
                         rule: dict | None = None, max_samples: int | None = None):
     """``(calibration for the records, reference or None)``: the thresholds of a fleet, made once here.
 
-    - fault-free record(s) (a path, a glob, a list): calibrated on, pooled;
+    - fault-free record(s) (a path, a glob, a list): calibrated on, pooled (the first is the reference);
     - a :class:`Calibration`: as it is;
     - a time ``T``: every record calibrated on its own samples ``t <= T`` (``--fault-free-until``);
     - ``None`` with a ``model``: :func:`model_calibration` (the default of ``rpinn residuals``);
@@ -203,7 +206,9 @@ def resolve_calibration(generator: ResidualGenerator, paths: Sequence[str], cali
             return None, None
         return model_calibration(generator, model, paths, rule=rule, max_samples=max_samples)
     nominal = F.record_paths(calibration) if isinstance(calibration, str) else list(calibration)
-    return pooled_calibration(generator, nominal, rule=rule), None
+    items = [load_record(generator, r) if isinstance(r, str) else r for r in nominal]
+    first = nominal[0] if isinstance(nominal[0], str) else (getattr(items[0], "path", None) or "the calibration record")
+    return pooled_calibration(generator, items, rule=rule), record_reference(generator, items[0], first)
 
 
 def diagnose_fleet(generator: ResidualGenerator, records: str | Sequence[str], calibration: Any = None, *,
@@ -269,5 +274,5 @@ def diagnose_large(generator: ResidualGenerator, path: str, calibration: Any = N
 
 
 __all__ = ["MAX_IN_MEMORY", "DT_MISMATCH", "diagnose_fleet", "diagnose_record", "diagnose_large", "report_row",
-           "pooled_calibration", "model_calibration", "resolve_calibration", "reference_mismatch", "load_record",
+           "pooled_calibration", "model_calibration", "record_reference", "resolve_calibration", "reference_mismatch", "load_record",
            "head_record", "parquet_rows", "is_out_of_core"]

@@ -189,6 +189,9 @@ def test_fleet_rows_say_when_a_record_is_noisier_than_the_calibration(early_dir,
                           client=client, progress=False)
     assert not rows[0]["warnings"]
     assert "the noise on" in rows[1]["warnings"] and "n0.csv" in rows[1]["warnings"]
+    rows = diagnose_fleet(generator, [str(early_dir / "n0.csv"), str(tmp_path / "noisy.csv")],
+                          str(early_dir / "n0.csv"), client=client, progress=False)  # --calibrate: the same check
+    assert not rows[0]["warnings"] and "the noise on" in rows[1]["warnings"]
 
 
 def test_maps_on_one_client_keep_their_shared_values(client, generator):
