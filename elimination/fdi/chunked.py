@@ -335,8 +335,14 @@ def _chunks(generator, source, folder, jump_times=None):
     """Prepare, then yield ``(start, stop, Residuals of the block)`` and finally the context."""
     t_spill, noise, jumps, where = _prepare(generator, source, folder, jump_times)
     pinned, halo = _pinned(generator, t_spill.memmap(), jumps)
+    sorted_jumps = np.asarray(jumps, dtype=float)
     for s, e, t, cols, a in with_halo(source.blocks(), halo):
-        res = pinned.evaluate({"t": t, "signals": cols, "jump_times": jumps}, noise_levels=noise)
+        # the jumps near the block (its own length on either side: far beyond the halo, which already
+        # covers every window and mask reaching its own samples); a long record has thousands
+        span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+        lo, hi = np.searchsorted(sorted_jumps, [t[0] - span, t[-1] + span], side="left")
+        near = [float(j) for j in sorted_jumps[lo:hi + 1] if t[0] - span <= j <= t[-1] + span]
+        res = pinned.evaluate({"t": t, "signals": cols, "jump_times": near}, noise_levels=noise)
         sl = slice(a, a + e - s)
         yield s, e, Residuals(t=t[sl], values={k: v[sl] for k, v in res.values.items()},
                               valid={k: v[sl] for k, v in res.valid.items()}, jump_times=jumps, jump_source=where,
