@@ -150,3 +150,14 @@ def test_auto_gives_the_golden_relations(system):
         assert (g.equations, g.orders, g.parameters, g.faults, g.mso) == \
             (w["equations"], w["orders"], w["parameters"], w["faults"], w.get("mso"))
         assert_equal_up_to_constant(g.expr, w["expr"], what=f"{system}/auto/{w['name']}")
+
+
+def test_a_bad_per_arr_method_is_a_format_error():
+    from rpinn.elimination.arr import FormatError
+    d = json.loads(derive(load_system("two_compartment")).to_json())
+    assert d["arrs"][0]["method"] in REGISTRY and d["arrs"][0]["attempts"] == []
+    for bad in ({"method": 3}, {"attempts": "groebner failed"}, {"attempts": [{"method": "ritt"}]}):
+        broken = json.loads(json.dumps(d))
+        broken["arrs"][0].update(bad)
+        with pytest.raises(FormatError, match="ARR1 has a bad method or attempts"):
+            ArrBundle.from_dict(broken)
