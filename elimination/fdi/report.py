@@ -103,21 +103,29 @@ def _window_source(until: float, record: Any, default: bool) -> str:
                "pass --calibrate NOMINAL.csv to calibrate on a separate fault-free record)" if default else ""))
 
 
-#: Simulated nominal records used by :func:`calibrate_from_model`, and the most samples each.
-MODEL_SEEDS = (1001, 1002)
+#: Seeds of the nominal records :func:`calibrate_from_model` simulates, in this order, and the most
+#: samples each. At least MODEL_MIN_RECORDS records; more (up to all seeds) until they hold
+#: MODEL_MIN_JUMPS input steps together: each step's response has its own smoothing bias, and a
+#: threshold calibrated on a few steps is exceeded by larger steps of other records.
+MODEL_SEEDS = tuple(range(1001, 1009))
+MODEL_MIN_RECORDS = 2
+MODEL_MIN_JUMPS = 40
 MODEL_MAX_SAMPLES = 200_000
 
 
 def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, *, quantile: float = QUANTILE,
                          margin: float = MARGIN, persistence: int = PERSISTENCE,
-                         seeds: tuple[int, ...] = MODEL_SEEDS) -> Calibration:
+                         seeds: tuple[int, ...] | None = None) -> Calibration:
     """Thresholds from nominal records simulated by ``model`` at ``record``'s sampling and noise level.
 
     ``model`` is anything with ``simulate(seed=, t_end=, dt=, snr_db=, parameters=)`` returning ``t``,
     ``inputs``, ``outputs`` and ``jump_times`` (a :class:`rpinn.elimination.model.Model`): each seed
+    (default :data:`MODEL_SEEDS`, as many as needed for :data:`MODEL_MIN_JUMPS` input steps, at
+    least :data:`MODEL_MIN_RECORDS`; all those given otherwise)
     gives a noise-free nominal record with the model's own input staircase, as long as the record
     (at most :data:`MODEL_MAX_SAMPLES` samples) at its sampling interval, with the generator's
-    parameter values; white noise of the standard deviation estimated on each signal of ``record``
+    parameter values and estimator settings (:func:`diagnose` passes one whose windows are fixed for
+    ``record``: :meth:`ResidualGenerator.for_record`); white noise of the standard deviation estimated on each signal of ``record``
     (:func:`kernels.noise_level`) is added. No sample of ``record`` enters the thresholds, so a fault
     anywhere in it is detected.
 
@@ -135,8 +143,10 @@ def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, 
     dt = float((t[-1] - t[0]) / (len(t) - 1))
     n = min(len(t), MODEL_MAX_SAMPLES)
     sigma = {x: K.noise_level(cols[x], t)[0] for x in generator.orders}
-    pieces = []
-    for seed in seeds:
+    pieces, steps = [], 0
+    for seed in (MODEL_SEEDS if seeds is None else seeds):
+        if seeds is None and len(pieces) >= MODEL_MIN_RECORDS and steps >= MODEL_MIN_JUMPS:
+            break
         try:
             sim = model.simulate(seed=seed, t_end=n * dt, dt=dt, snr_db=float("inf"),
                                  parameters=dict(generator.parameters))
@@ -148,10 +158,12 @@ def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, 
         noisy = {x: np.asarray(signals[x], dtype=float) + sigma.get(x, 0.0) * rng.standard_normal(len(sim.t))
                  for x in signals}
         jumps = sorted(float(j) for times in getattr(sim, "jump_times", {}).values() for j in times)
+        steps += len(jumps)
         pieces.append(generator.evaluate({"t": sim.t, "signals": noisy, "jump_times": jumps}))
     res = _concatenate(pieces)
     noise = ", ".join(f"{x}={v:.3g}" for x, v in sigma.items())
-    source = (f"{len(seeds)} nominal records simulated by the model ({len(pieces[0].t)} samples at dt={dt:g}, "
+    source = (f"{len(pieces)} nominal records simulated by the model ({len(pieces[0].t)} samples each at dt={dt:g}, "
+              f"{steps} input steps, "
               f"noise estimated from {path or 'the data'}: {noise}); no sample of the record is used")
     return calibrate(res, source=source, **_rule(quantile, margin, persistence))
 
@@ -243,6 +255,8 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
         ready thresholds.
     """
     res = generator.evaluate(record, jump_times=jump_times)
+    # calibration records are evaluated with this record's windows: the same smoothing, the same statistic
+    same = generator.for_record(res.t, res.jump_times)
     given = {k: v for k, v in (("quantile", quantile), ("margin", margin), ("persistence", persistence))
              if v is not None}
     rule = _rule(quantile, margin, persistence)
@@ -252,7 +266,7 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
                             fix="calibrate with the rule, or drop it")
         cal = calibration
     elif calibration is None and model is not None:
-        cal = calibrate_from_model(generator, model, record, **rule)
+        cal = calibrate_from_model(same, model, record, **rule)
     elif calibration is None or (isinstance(calibration, numbers.Real) and not isinstance(calibration, bool)):
         t0, t1 = float(res.t[0]), float(res.t[-1])
         until = t0 + DEFAULT_FAULT_FREE_FRACTION * (t1 - t0) if calibration is None else float(calibration)
@@ -260,11 +274,11 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
         after = until if after is None else after
     else:
         where = getattr(calibration, "path", None)
-        nominal = generator.evaluate(calibration)
+        nominal = same.evaluate(calibration)
         cal = calibrate(nominal, source=source or f"fault-free record {where or '(in memory)'}", **rule)
         cal.warnings.extend(_noise_mismatch(nominal, res))
         if model is not None:
-            cal = _with_model(cal, generator, model, record, rule)
+            cal = _with_model(cal, same, model, record, rule)
     alarms = detect(res, cal, after=after)
     sig = FaultSignature.from_bundle(generator.bundle, generator.names)
     diag = isolate({k: v.alarm for k, v in alarms.items()}, sig)
@@ -290,8 +304,8 @@ def _with_model(cal: Calibration, generator: ResidualGenerator, model: Any, reco
     raised = sorted(n for n, th in cal.thresholds.items()
                     if n in extra.thresholds and extra.thresholds[n].threshold > th.threshold)
     thresholds = {n: (extra.thresholds[n] if n in raised else th) for n, th in cal.thresholds.items()}
-    source = (f"{cal.source}, and {len(MODEL_SEEDS)} nominal records simulated by the model at the data's sampling "
-              f"and noise level: per ARR the larger threshold ("
+    source = (f"{cal.source}, and {extra.source.split(' (')[0]} at the data's sampling and noise level: per ARR "
+              f"the larger threshold ("
               + (f"the model's for {', '.join(raised)})" if raised else "the record's for all)"))
     return Calibration(thresholds=thresholds, quantile=cal.quantile, margin=cal.margin, persistence=cal.persistence,
                        source=source, normalised=cal.normalised, warnings=list(cal.warnings))

@@ -16,6 +16,7 @@ the caller, or are detected in the input columns.
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -203,6 +204,17 @@ class ResidualGenerator:
             groups.setdefault(key, (d, []))[1].append(a.name)
         self.groups = [(d, names_, _orders(self.compiled[n] for n in names_)) for d, names_ in groups.values()]
         self.inputs = [s for s in bundle.signal_names("input")]
+
+    def for_record(self, t: Any, jump_times: Iterable[float]) -> "ResidualGenerator":
+        """A copy with every record-dependent estimator setting (the default window) fixed for the record
+        ``t`` with input jumps ``jump_times``: other records evaluated with it (calibration records) get
+        the same windows, so their statistic is comparable with this record's (the smoothing bias grows
+        with the window)."""
+        pinned = copy.copy(self)
+        t = np.asarray(t, dtype=float)
+        jumps = sorted(float(x) for x in jump_times)
+        pinned.groups = [(d.for_record(t, jumps), names, orders) for d, names, orders in self.groups]
+        return pinned
 
     def group_of(self, name: str) -> tuple[Differentiator, list[str], dict[str, int]]:
         """(differentiator, ARR names, signal orders) of the group that evaluates ARR ``name``."""

@@ -108,15 +108,24 @@ def test_export_module_matches_the_command(records, tmp_path):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     from rpinn.elimination.arr import load_data
-    ds = load_data(records / "f1.csv", inputs=["U"], outputs=["y1", "y2"])
+    from rpinn.elimination.arr import ArrBundle
+    from rpinn.elimination.fdi import ResidualGenerator, calibrate_generator, diagnose
+    load = lambda p: load_data(p, inputs=["U"], outputs=["y1", "y2"])
+    ds = load(records / "f1.csv")
     det = mod.detect(ds.t, {**ds.inputs, **ds.outputs}, ds.jump_times["U"])
+    # the module is the library with the export's thresholds (the nominal record's alone) ...
+    gen = ResidualGenerator(ArrBundle.read(BUNDLE))
+    lib = diagnose(gen, ds, calibrate_generator(gen, nominal=load(records / "nominal.csv")))
+    for name, a in lib.alarms.items():
+        assert det[name]["alarm"] == a.alarm and det[name]["first_alarm"] == a.first_alarm
+        assert det[name]["threshold"] == pytest.approx(a.threshold, rel=1e-15)
+    # ... and reaches the command's diagnosis (whose thresholds the model's nominal records complete)
     r = invoke("residuals", "friction", "--data", str(records / "f1.csv"), "--calibrate", str(records / "nominal.csv"),
-            "--bundle", BUNDLE, "--format", "json")
+               "--bundle", BUNDLE, "--format", "json")
     rep = json.loads(r.stdout)
-    for name, v in rep["arrs"].items():
-        assert det[name]["alarm"] == v["alarm"] and det[name]["first_alarm"] == v["first_alarm"]
-        assert det[name]["threshold"] == pytest.approx(v["threshold"], rel=1e-15)
-    assert mod.diagnose([n for n, d in det.items() if d["alarm"]]) == rep["diagnosis"]
+    assert "simulated by the model" in rep["calibration"]["source"]
+    assert all(rep["arrs"][n]["threshold"] >= a.threshold for n, a in lib.alarms.items())
+    assert mod.diagnose([n for n, d in det.items() if d["alarm"]]) == rep["diagnosis"] == ["f1"]
     assert np.isfinite(list(mod.PARAMETERS.values())).all()
 
 

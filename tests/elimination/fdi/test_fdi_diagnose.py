@@ -17,12 +17,22 @@ from conftest import as_columns
 
 
 class Counting(ResidualGenerator):
-    """A generator that counts its evaluations."""
+    """A generator that counts its evaluations (with those of its copies fixed for a record, ``for_record``)."""
 
-    calls = 0
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self.counter = [0]
+
+    @property
+    def calls(self):
+        return self.counter[0]
+
+    @calls.setter
+    def calls(self, value):
+        self.counter[0] = value
 
     def evaluate(self, data, **kw):
-        self.calls += 1
+        self.counter[0] += 1
         return super().evaluate(data, **kw)
 
 
