@@ -156,9 +156,12 @@ def speedup(folder, nominal, gen, table, processes=True):
             load1 = os.getloadavg()[0]
         ok = sum(r["status"] == "ok" for r in rows)
         found = sum(bool(r.get("diagnosis")) for r in rows)
+        errors = sorted({r["error"] for r in rows if r["status"] != "ok"})
+        if errors:
+            print(f"{kind}s, {workers}: {len(rows) - ok} records failed: {'; '.join(errors[:3])}")
         table.append((f"library, {workers} {kind}{'es' if workers > 1 and processes else 's' if workers > 1 else ''}",
                       f"{wall:.2f}",
-                      f"{worker_cpu:.2f}", f"{own:.2f}", f"{ok}/{len(rows)} ok, {found} diagnosed",
+                      f"{worker_cpu:.2f}" if processes else "(in client)", f"{own:.2f}", f"{ok}/{len(rows)} ok, {found} diagnosed",
                       f"{load0:.1f}/{load1:.1f}"))
     return secs[1] / secs[2]
 

@@ -233,14 +233,15 @@ def test_parquet_blocks_do_not_accumulate(tmp_path):
 
 def test_cli_one_large_record_out_of_core(fleet_dir, model, generator, monkeypatch, capsys):
     """`rpinn residuals` on one Parquet record over MAX_IN_MEMORY: never loaded whole, thresholds simulated
-    by the model as in memory, the report equal to the in-memory one."""
+    by the model at the record's sampling and noise, the report equal to the in-memory one with them."""
     from helpers import run_cli
 
     import rpinn.cli.options as O
     from rpinn.elimination.fdi import diagnose
     from rpinn.elimination.fdi import fleet as FF
     path = str(fleet_dir / "r2.parquet")
-    expected = diagnose(generator, model.load_data(path), None, model=model).to_dict()
+    cal, _ = FF.model_calibration(generator, model, [path])
+    expected = diagnose(generator, model.load_data(path), cal).to_dict()
     monkeypatch.setattr(FF, "MAX_IN_MEMORY", 1000)
 
     def whole(*a, **k):
@@ -249,8 +250,8 @@ def test_cli_one_large_record_out_of_core(fleet_dir, model, generator, monkeypat
     code, out, err = run_cli(["residuals", "friction", "--data", path, "--format", "json"], capsys)
     assert code == 0, err
     got = json.loads(out)
-    assert got["diagnosis"] == expected["diagnosis"] and got["calibration"]["source"].startswith(
-        expected["calibration"]["source"].split(" (")[0])
+    assert got["diagnosis"] == expected["diagnosis"] and "simulated by the model" in got["calibration"]["source"]
+    assert got["calibration"]["rule"] == expected["calibration"]["rule"]
     for name, a in expected["arrs"].items():
         for k, v in a.items():
             assert got["arrs"][name][k] == (pytest.approx(v, rel=1e-9) if isinstance(v, float) else v), (name, k)
