@@ -158,11 +158,11 @@ def early_dir(tmp_path_factory, model):
     return d
 
 
-def test_fleet_default_calibration_is_simulated_and_sees_an_early_fault(early_dir, tmp_path, capsys):
+def test_fleet_default_calibration_is_simulated_and_sees_an_early_fault(early_dir, tmp_path, client, capsys):
     from helpers import run_cli
     out = tmp_path / "t.csv"
-    code, _, err = run_cli(["residuals", "friction", "--data", early_dir / "*.csv", "-o", out, "--workers", "1"],
-                           capsys)
+    code, _, err = run_cli(["residuals", "friction", "--data", early_dir / "*.csv", "-o", out,
+                            "--scheduler", client.scheduler.address], capsys)  # the in-process test cluster
     assert code == 0, err
     rows = {r["record"]: r for r in F.read_table_rows(out)}
     assert all("simulated by the model" in r["calibration"] for r in rows.values())
@@ -218,7 +218,7 @@ def test_parquet_blocks_do_not_accumulate(tmp_path):
     """Reading a record by row batches keeps about one batch allocated (Arrow's read-ahead cache kept
     every batch read until the file was closed)."""
     from rpinn.elimination.fdi.chunked import ChunkSource
-    n, batch = 1_600_000, 50_000
+    n, batch = 640_000, 20_000
     t = np.arange(n) * 1e-3
     pq.write_table(pa.table({"t": t, "a": np.sin(t), "b": np.cos(t)}), str(tmp_path / "r.parquet"),
                    row_group_size=batch)
