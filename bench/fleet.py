@@ -4,6 +4,7 @@ run, and the peak memory and time of one long record diagnosed out of core by ``
     .venv/bin/python bench/fleet.py                                  # the sizes: 200 x 1e5, one 1e8 record
     .venv/bin/python bench/fleet.py --records 40 --long 10000000     # reduced
     .venv/bin/python bench/fleet.py --long 0                         # the speed-up only
+    .venv/bin/python bench/fleet.py --cli --threads                  # also the CLI end to end, and threads
 
 What is measured, and how:
 
@@ -18,7 +19,7 @@ What is measured, and how:
   this process (the client and scheduler) -- on a machine shared with other work the wall-time
   speed-up says little, the CPU seconds say whether the work itself grew. ``--threads`` adds the
   same for worker threads of this process (``processes=False``).
-- **end to end** (``--cli``): ``rpinn residuals friction --data 'DIR/*.parquet' --calibrate NOMINAL
+- **end to end** (``--cli``, off by default to keep the full run under 10 minutes): ``rpinn residuals friction --data 'DIR/*.parquet' --calibrate NOMINAL
   --workers N -o table.parquet`` as a subprocess (derivation from the cache, cluster start-up included).
 - **out of core**: a ``--long``-sample record, the nominal record's signals repeated with the time
   running on (a uniform grid; jump times in the sidecar), written by row groups of 2^20 rows (never
@@ -190,8 +191,8 @@ def main():
     ap.add_argument("--samples", type=int, default=100_000)
     ap.add_argument("--distinct", type=int, default=20, help="simulated records the fleet's files copy in turn")
     ap.add_argument("--long", type=int, default=100_000_000, help="samples of the out-of-core record (0: skip)")
-    ap.add_argument("--cli", action=argparse.BooleanOptionalAction, default=True,
-                    help="also time `rpinn residuals` end to end on 1 and 2 workers")
+    ap.add_argument("--cli", action=argparse.BooleanOptionalAction, default=False,
+                    help="also time `rpinn residuals` end to end on 1 and 2 workers (about 1.5 min more)")
     ap.add_argument("--threads", action="store_true",
                     help="also time worker threads of this process (processes=False) on 1 and 2 workers")
     ap.add_argument("--tmp", default=None, help="folder for the records (default: the system's temporary folder)")
