@@ -72,8 +72,9 @@ def head_record(generator: ResidualGenerator, path: str, n: int = MODEL_MAX_SAMP
     cols = {k: np.concatenate([c[k] for c in parts])[:n] for k in parts[0]}
     b = generator.bundle
     ins = set(b.signal_names("input"))
+    jumps = None if src.jump_times is None else [j for j in src.jump_times if j <= t[-1]]
     return SimpleNamespace(t=t, inputs={k: v for k, v in cols.items() if k in ins},
-                           outputs={k: v for k, v in cols.items() if k not in ins}, jump_times=None,
+                           outputs={k: v for k, v in cols.items() if k not in ins}, jump_times=jumps,
                            path=f"{path} (its first {len(t)} samples)")
 
 
@@ -167,12 +168,21 @@ def record_reference(generator: ResidualGenerator, record: Any, path: str) -> di
             "noise": {x: K.noise_level(cols[x], t)[0] for x in generator.orders}}
 
 
+def pinned_for(generator: ResidualGenerator, record: Any) -> ResidualGenerator:
+    """The generator with its record-dependent settings (the default windows) fixed for ``record``
+    (:meth:`ResidualGenerator.for_record`): thresholds made with it are comparable with the
+    statistic of every record evaluated with it."""
+    res = generator.evaluate(record)
+    return generator.for_record(res.t, res.jump_times or [])
+
+
 def model_calibration(generator: ResidualGenerator, model: Any, paths: Sequence[str], *, rule: dict | None = None,
-                      max_samples: int | None = None) -> tuple[Calibration, dict[str, Any]]:
+                      max_samples: int | None = None) -> tuple[Calibration, dict[str, Any], ResidualGenerator]:
     """Thresholds from nominal records simulated by ``model`` (:func:`calibrate_from_model`) at the
     sampling and noise level of the first readable record of ``paths`` (at most its first
-    :data:`MODEL_MAX_SAMPLES` samples are read), once for the whole fleet; and the reference
-    (``dt``, ``noise``, ``path``) every record is compared with (:func:`reference_mismatch`)."""
+    :data:`MODEL_MAX_SAMPLES` samples are read), once for the whole fleet, with the windows of that
+    record (:func:`pinned_for`); the reference (``dt``, ``noise``, ``path``) every record is compared
+    with (:func:`reference_mismatch`); and the pinned generator every record is evaluated with."""
     first_error = None
     for path in paths:
         try:
@@ -180,35 +190,41 @@ def model_calibration(generator: ResidualGenerator, model: Any, paths: Sequence[
         except DataError as exc:
             first_error = first_error or exc
             continue
-        return calibrate_from_model(generator, model, rec, **dict(rule or {})), record_reference(generator, rec, path)
+        pinned = pinned_for(generator, rec)
+        return (calibrate_from_model(pinned, model, rec, **dict(rule or {})), record_reference(generator, rec, path),
+                pinned)
     raise DataError(f"no record of the fleet can be read to simulate nominal records like it ({first_error})",
                     fix="pass --calibrate NOMINAL (a fault-free record)")
 
 
 def resolve_calibration(generator: ResidualGenerator, paths: Sequence[str], calibration: Any, *, model: Any = None,
                         rule: dict | None = None, max_samples: int | None = None):
-    """``(calibration for the records, reference or None)``: the thresholds of a fleet, made once here.
+    """``(calibration for the records, reference or None, generator)``: the thresholds of a fleet, made
+    once here, and the generator to evaluate every record with.
 
-    - fault-free record(s) (a path, a glob, a list): calibrated on, pooled (the first is the reference);
+    - fault-free record(s) (a path, a glob, a list): calibrated on, pooled, with the windows of the
+      first (:func:`pinned_for`; it is also the reference of :func:`reference_mismatch`);
     - a :class:`Calibration`: as it is;
     - a time ``T``: every record calibrated on its own samples ``t <= T`` (``--fault-free-until``);
     - ``None`` with a ``model``: :func:`model_calibration` (the default of ``rpinn residuals``);
+      with thresholds made once, every record is evaluated with the windows they were made with;
     - ``None`` without a model: every record calibrated on its own first
       :data:`DEFAULT_FAULT_FREE_FRACTION` (25 %), as :func:`diagnose` does; a fault in that window is
       absorbed into the thresholds, which the row's ``calibration`` says.
     """
     if isinstance(calibration, Calibration):
-        return calibration, None
+        return calibration, None, generator
     if isinstance(calibration, numbers.Real) and not isinstance(calibration, bool):
-        return float(calibration), None
+        return float(calibration), None, generator
     if calibration is None:
         if model is None:
-            return None, None
+            return None, None, generator
         return model_calibration(generator, model, paths, rule=rule, max_samples=max_samples)
     nominal = F.record_paths(calibration) if isinstance(calibration, str) else list(calibration)
     items = [load_record(generator, r) if isinstance(r, str) else r for r in nominal]
     first = nominal[0] if isinstance(nominal[0], str) else (getattr(items[0], "path", None) or "the calibration record")
-    return pooled_calibration(generator, items, rule=rule), record_reference(generator, items[0], first)
+    pinned = pinned_for(generator, items[0])
+    return pooled_calibration(pinned, items, rule=rule), record_reference(generator, items[0], first), pinned
 
 
 def diagnose_fleet(generator: ResidualGenerator, records: str | Sequence[str], calibration: Any = None, *,
@@ -239,11 +255,11 @@ def diagnose_fleet(generator: ResidualGenerator, records: str | Sequence[str], c
     """
     paths = F.record_paths(records) if isinstance(records, str) else [str(p) for p in records]
     max_samples = MAX_IN_MEMORY if max_samples is None else max_samples
-    calibration, reference = resolve_calibration(generator, paths, calibration, model=model, rule=rule,
-                                                 max_samples=max_samples)
+    calibration, reference, fleet_generator = resolve_calibration(generator, paths, calibration, model=model,
+                                                                  rule=rule, max_samples=max_samples)
     with F.fleet_client(client, scheduler=scheduler, workers=workers, processes=processes) as c:
         results = F.map_records(c, diagnose_record, paths, progress=progress,
-                                shared={"generator": generator, "calibration": calibration},
+                                shared={"generator": fleet_generator, "calibration": calibration},
                                 rule=rule, max_samples=max_samples, reference=reference)
     rows = []
     for path, res in zip(paths, results):
@@ -258,21 +274,21 @@ def diagnose_large(generator: ResidualGenerator, path: str, calibration: Any = N
                    **rule) -> FdiReport:
     """The report of one Parquet record too large for memory, in this process and out of core
     (:func:`~rpinn.elimination.fdi.chunked.diagnose_chunked`): thresholds from fault-free record(s)
-    or, with ``model`` and no calibration, simulated at the record's sampling and noise level (its
-    first :data:`MODEL_MAX_SAMPLES` samples). No residual sample is kept: the report has alarms and
-    the diagnosis only."""
+    or, with ``model`` and no calibration, simulated at the record's sampling and noise level, with
+    the windows chosen on its first :data:`MODEL_MAX_SAMPLES` samples (:func:`pinned_for`). No
+    residual sample is kept: the report has alarms and the diagnosis only."""
     from .chunked import diagnose_chunked
     if isinstance(calibration, numbers.Real) and not isinstance(calibration, bool):
         raise DataError("--fault-free-until is not available out of core", file=path, where="--fault-free-until",
                         fix="pass --calibrate NOMINAL (a fault-free record), or leave both out to calibrate on "
                             "records simulated by the model")
-    cal, _ = resolve_calibration(generator, [path], calibration, model=model, rule=rule, max_samples=0)
+    cal, _, pinned = resolve_calibration(generator, [path], calibration, model=model, rule=rule, max_samples=0)
     if not isinstance(cal, Calibration):
         raise DataError("an out-of-core record needs ready thresholds", file=path,
                         fix="pass --calibrate NOMINAL (a fault-free record), or a model to simulate nominal records")
-    return diagnose_chunked(generator, path, cal)
+    return diagnose_chunked(pinned, path, cal)
 
 
 __all__ = ["MAX_IN_MEMORY", "DT_MISMATCH", "diagnose_fleet", "diagnose_record", "diagnose_large", "report_row",
-           "pooled_calibration", "model_calibration", "record_reference", "resolve_calibration", "reference_mismatch", "load_record",
+           "pooled_calibration", "model_calibration", "record_reference", "pinned_for", "resolve_calibration", "reference_mismatch", "load_record",
            "head_record", "parquet_rows", "is_out_of_core"]

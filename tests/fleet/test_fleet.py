@@ -67,13 +67,15 @@ def test_parquet_loads_like_csv(fleet_dir, model):
 @pytest.mark.parametrize("pattern", ["*.csv", "*.parquet"])
 def test_rows_equal_single_record_path_and_failure_isolated(fleet_dir, generator, client, pattern):
     from rpinn.elimination.fdi import calibrate_generator, diagnose
-    from rpinn.elimination.fdi.fleet import diagnose_fleet, load_record, report_row
+    from rpinn.elimination.fdi.fleet import diagnose_fleet, load_record, pinned_for, report_row
     nominal = str(fleet_dir / "r0.csv")
     rows = diagnose_fleet(generator, str(fleet_dir / pattern), nominal, client=client, progress=False)
-    cal = calibrate_generator(generator, nominal=load_record(generator, nominal))
+    # thresholds made once, with the nominal record's windows, and every record evaluated with them
+    pinned = pinned_for(generator, load_record(generator, nominal))
+    cal = calibrate_generator(pinned, nominal=load_record(generator, nominal))
     by = {r["record"]: r for r in rows}
     for name in ("r0", "r1", "r2"):
-        single = report_row(diagnose(generator, load_record(generator, str(fleet_dir / f"{name}{pattern[1:]}")), cal))
+        single = report_row(diagnose(pinned, load_record(generator, str(fleet_dir / f"{name}{pattern[1:]}")), cal))
         assert by[name]["status"] == "ok"
         assert {k: by[name][k] for k in single} == single
     assert "f1" in by["r2"]["diagnosis"]
@@ -240,8 +242,8 @@ def test_cli_one_large_record_out_of_core(fleet_dir, model, generator, monkeypat
     from rpinn.elimination.fdi import diagnose
     from rpinn.elimination.fdi import fleet as FF
     path = str(fleet_dir / "r2.parquet")
-    cal, _ = FF.model_calibration(generator, model, [path])
-    expected = diagnose(generator, model.load_data(path), cal).to_dict()
+    cal, _, pinned = FF.model_calibration(generator, model, [path])
+    expected = diagnose(pinned, model.load_data(path), cal).to_dict()
     monkeypatch.setattr(FF, "MAX_IN_MEMORY", 1000)
 
     def whole(*a, **k):
