@@ -12,7 +12,10 @@ its source). Problems: each MSO of structural analysis, and the whole model
 
 For each problem, in the same run:
 
-- every method of ``REGISTRY`` (``derivation``, ``groebner``, ``ritt``);
+- every method of ``REGISTRY`` (``derivation``, ``groebner``, ``ritt``), each alone;
+- **auto**: ``rpinn.elimination.derive.derive(model, method="auto")`` on the
+  problem (the portfolio: the methods in turn, each with a share of the cap);
+  the relations column names the method that gave them;
 - **DA**: DifferentialAlgebra's Rosenfeld–Gröbner (Boulier's BLAD, C), ranking
   unknowns >> outputs >> inputs >> parameters, ``singsol='none'`` (skipped if
   the package is missing);
@@ -66,7 +69,7 @@ def _child(conn, fn):
         t0 = time.perf_counter()
         rels = fn()
         dt = time.perf_counter() - t0
-        conn.send(("ok", dt, [sp.expand(r) for r in rels]))
+        conn.send(("ok", dt, [sp.expand(r) for r in rels], list(AUTO_BY)))
     except Exception as exc:  # noqa: BLE001 - reported in the table
         kind = type(exc).__name__
         msg = getattr(exc, "what", None) or str(exc).splitlines()[0] if str(exc) else kind
@@ -99,6 +102,10 @@ def timed(fn, cap: float):
         if time.perf_counter() - t0 >= cap:
             return ("timeout", None, f"killed at {cap:g} s")
         return ("error", None, f"child died (exit code {proc.exitcode})")
+    if len(result) == 4:  # ("ok", seconds, relations, the methods auto used)
+        AUTO_BY[:] = result[3]
+        return result[:3]
+    AUTO_BY.clear()
     return result
 
 
@@ -107,6 +114,24 @@ def method_run(name, problem, cap):
     def fn():
         return REGISTRY[name]().eliminate(problem, Budget(seconds=cap))
     return fn
+
+
+def auto_run(model, label, cap):
+    """``derive(..., method="auto")`` on one MSO or the whole model; returns the relations (sympy)."""
+    def fn():
+        from rpinn.elimination.bridge import to_sympy
+        from rpinn.elimination.derive import derive
+        kwargs = {"whole_model": True} if label == "whole" else {"mso": label}
+        bundle = derive(model, method="auto", budget=Budget(seconds=cap), **kwargs)
+        rels = [to_sympy(a.expr) for a in bundle.arrs]
+        AUTO_BY.clear()
+        AUTO_BY.extend(sorted({a.method for a in bundle.arrs}))
+        return rels
+    return fn
+
+
+#: the methods that gave auto's relations (set in the child; sent back with them)
+AUTO_BY: list = []
 
 
 def da_run(model, equations, cap):
@@ -182,7 +207,7 @@ def default_methods() -> tuple[str, str]:
     try:
         mod = importlib.import_module("rpinn.elimination.derive")
         name = getattr(mod, "DEFAULT_METHOD", None)
-        if name in REGISTRY:
+        if name in REGISTRY or name == "auto":
             per_mso = name
         for cand in getattr(mod, "DEFAULT_WHOLE_MODEL", ()):
             if cand in REGISTRY and REGISTRY[cand].whole_model:
@@ -200,6 +225,8 @@ def main(argv=None):
     ap.add_argument("--method-cap", type=float, default=60.0, help="cap per method run, seconds")
     ap.add_argument("--no-naive", action="store_true", help="skip the naive baseline")
     ap.add_argument("--whole-only", action="store_true", help="only whole-model problems")
+    ap.add_argument("--methods", nargs="*", default=None,
+                    help="rows to run among DA, naive, auto and the registry's methods (default: all)")
     ap.add_argument("--check", action="store_true",
                     help="exact vanishing test of every relation found (column exact)")
     args = ap.parse_args(argv)
@@ -217,19 +244,31 @@ def main(argv=None):
             if args.whole_only and label != "whole":
                 continue
             problem = EliminationProblem(model, label, eqs, plan)
-            ref = timed(da_run(model, eqs, args.cap), args.cap) if has_da else ("n/a", None, [])
-            naive = (timed(naive_run(model, eqs, order), args.cap) if not args.no_naive
+            wanted = set(args.methods) if args.methods is not None else None
+
+            def want(row):
+                return wanted is None or row in wanted
+
+            ref = (timed(da_run(model, eqs, args.cap), args.cap) if has_da and want("DA")
+                   else ("n/a" if not has_da else "skipped", None, []))
+            naive = (timed(naive_run(model, eqs, order), args.cap) if not args.no_naive and want("naive")
                      else ("skipped", None, []))
             rows = [("DA", ref), (f"naive(k={order})", naive)]
             for name, cls in REGISTRY.items():
-                if plan is None and not cls.whole_model:
+                if (plan is None and not cls.whole_model) or not want(name):
                     continue
                 rows.append((name, timed(method_run(name, problem, args.method_cap), args.method_cap + 5)))
+            if want("auto"):
+                # derive's attempts are killed at their share of the cap (plus its grace)
+                rows.append(("auto", timed(auto_run(model, label, args.method_cap), args.method_cap + 10)))
+                auto_by = list(AUTO_BY)
             for name, (status, dt, info) in rows:
                 rel = ""
                 if status == "ok":
                     sizes = ", ".join(str(len(sp.Add.make_args(r))) for r in info[:3])
                     rel = f"{len(info)} ({sizes}{', …' if len(info) > 3 else ''})"
+                    if name == "auto":
+                        rel += " " + ",".join(auto_by)
                 elif status == "budget":
                     text = str(info)
                     rel = "budget: " + ("size" if "size" in text else "order" if "order budget" in text
@@ -237,7 +276,8 @@ def main(argv=None):
                 elif status == "error":
                     rel = str(info)[:22]
                 vs_da = vs_naive = agree = exact = ""
-                if name in REGISTRY and status == "ok":
+                method_row = name in REGISTRY or name == "auto"
+                if method_row and status == "ok":
                     if ref[0] == "ok" and ref[1] > 0:
                         vs_da = f"{dt / ref[1]:8.2f}"
                     if naive[0] == "ok":
@@ -249,13 +289,13 @@ def main(argv=None):
                     if args.check:
                         exact = _exact(model, info, args.method_cap)
                     summary.setdefault(name, {}).setdefault(mname, []).append((label, dt))
-                elif name in REGISTRY:
+                elif method_row:
                     summary.setdefault(name, {}).setdefault(mname, []).append((label, status))
                 print(f"{mname:<16} {label:<7} {name:<11} {fmt_time(status, dt)} {rel:<22} {vs_da:>8} "
                       f"{vs_naive:>8} {agree:>5} {exact:>5}", flush=True)
     print()
     print("Which models each method solves (all problems, worst time):")
-    for name in REGISTRY:
+    for name in list(REGISTRY) + ["auto"]:
         cells = []
         for mname, runs in sorted(summary.get(name, {}).items()):
             times = [r for _l, r in runs if isinstance(r, float)]
