@@ -12,6 +12,11 @@ Sections (all in one process, so ratios are comparable on a noisy machine):
    state PINN, classical output-error least squares (scipy least_squares over RK4 simulations of
    the model, clean input), and the seconds per epoch of --paper (500 batches of 200).
    Each fit gets ``--budget`` seconds of training (default 120, the issue's target).
+
+``--zoo MODELS`` (comma list, or ``all`` for ``bench/learning_zoo.py``'s zoo) runs only the R-PINN stage
+(``fit_model(..., refine="none")``, our defaults) on every listed model and seed (default seed 0) and prints
+its relative errors, CPU seconds (``time.process_time``: the measure to compare on a shared machine) and
+wall seconds per fit, and one JSON line per fit (``--json FILE`` appends them there as well).
 """
 from __future__ import annotations
 
@@ -180,17 +185,58 @@ def bench_friction(model, bundle, seeds, quick, budget, methods):
     print(f"--paper: {per_epoch:.1f} s per epoch (500 batches of 200; 1000 epochs = {per_epoch * 1000 / 3600:.1f} h)")
 
 
+def bench_zoo_stage(models, seeds, json_path=None, max_seconds=None):
+    """The R-PINN stage alone on zoo models (module docstring); the bundle is derived before the clock starts."""
+    import json
+    from rpinn.learning import FitConfig, fit_model
+    from rpinn.systems import load
+    print("\n## R-PINN stage on the zoo (refine none, defaults, 50 dB): relative errors %, CPU s, wall s")
+    for name in models:
+        model = load(name)
+        bundle = model.derive()
+        true = model.true_parameters()
+        for seed in seeds:
+            data = model.simulate(seed=seed, snr_db=50)
+            c0, w0 = time.process_time(), time.perf_counter()
+            try:
+                budget = {} if max_seconds is None else {"max_seconds": max_seconds}
+                r = fit_model(bundle, data, FitConfig(seed=seed, **budget), seed=seed, refine="none")
+            except Exception as exc:              # one model's failure must not hide the others
+                print(f"{name:18s} seed {seed}: failed: {exc}", flush=True)
+                continue
+            cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+            err = {p: 100 * abs(r.estimates[p] - v) / abs(v) for p, v in sorted(true.items()) if v}
+            print(f"{name:18s} seed {seed}: " + ", ".join(f"{p} {e:.3g}" for p, e in err.items())
+                  + f" | cpu {cpu:.1f} s, wall {wall:.1f} s, stopped {r.stopped}", flush=True)
+            line = json.dumps({"model": name, "seed": seed, "errors": err, "cpu": cpu, "wall": wall,
+                               "epochs": r.epochs, "stopped": r.stopped})
+            print("JSON " + line, flush=True)
+            if json_path:
+                with open(json_path, "a") as fh:
+                    fh.write(line + "\n")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--seeds", default=None, help="e.g. 0,1,2 (default 0-4, --quick: 0)")
     ap.add_argument("--skip", default="", help="comma list of sections to skip: derivatives,threads,friction")
     ap.add_argument("--bundle", default=None, help="ARR bundle JSON (only if derive() is unavailable)")
-    ap.add_argument("--budget", type=float, default=120.0, help="training seconds per fit (default 120)")
+    ap.add_argument("--budget", type=float, default=120.0,
+                    help="training seconds per fit (default 120; with --zoo: FitConfig's max_seconds unless given)")
     ap.add_argument("--methods", default="rpinn,state-pinn,oe",
                     help="subset of rpinn,rpinn-joined (--continuity structural),state-pinn,"
                          "state-pinn-joined (--continuity values: states joined across jumps),oe")
+    ap.add_argument("--zoo", default=None, help="only the R-PINN stage on these zoo models (comma list or all)")
+    ap.add_argument("--json", default=None, help="with --zoo: append one JSON line per fit to this file")
     a = ap.parse_args()
+    if a.zoo:
+        torch.set_num_threads(1)
+        from learning_zoo import ZOO
+        models = list(ZOO) if a.zoo == "all" else a.zoo.split(",")
+        bench_zoo_stage(models, [int(s) for s in a.seeds.split(",")] if a.seeds else [0], a.json,
+                        None if a.budget == 120.0 else a.budget)
+        return
     skip = set(filter(None, a.skip.split(",")))
     seeds = [int(s) for s in a.seeds.split(",")] if a.seeds else ([0] if a.quick else [0, 1, 2, 3, 4])
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads available")

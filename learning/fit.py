@@ -106,20 +106,19 @@ def fit_rpinn(bundle, data, config, device, dtype, progress):
     use_varpro = config.varpro and loss_r.affine
     pars = FittedParameters(names, loss_r.guess, loss_r.bounds, projected=use_varpro, dtype=dtype, device=device)
 
-    def jets_at(idx):
-        t = lay.take(lay.t, idx)
-        cov = lay.take(cov_all, idx) if covs else None
-        d = net.jets(t, cov, K, engine)                                 # (K+1, S, B, n_fit)
+    def jets_at(b):
+        """Jets at the points of the :class:`~rpinn.learning.layout.Batch` ``b``, and the network's ``d``."""
+        cov = b.take(cov_all) if covs else None
+        d = net.jets(b.t, cov, K, engine, rows=b.rows)                  # (K+1, R, L, n_fit)
         jets = {n: d[..., j] for j, n in enumerate(fitted)}
         for j, n in enumerate(covs):
-            u = lay.take(lay.values[n], idx)
+            u = b.take(lay.values[n])
             jets[n] = torch.cat([u.unsqueeze(0), torch.zeros((K,) + u.shape, dtype=dtype, device=device)])
-        return jets, d[0]
+        return jets, d
 
-    def data_loss(pred0, idx, wd):
-        target = lay.take(y_norm, idx)
-        err = (pred0 - net.mean) / net.std - target
-        return (wd.unsqueeze(-1) * err * err).sum() / len(fitted)
+    def data_loss(pred0, b):
+        err = (pred0 - net.mean) / net.std - b.take(y_norm)
+        return (b.wd.unsqueeze(-1) * err * err).sum() / len(fitted)
 
     def batch_data_only(g):
         idx, wd, _ = lay.sample(config.batch_size, g)
@@ -130,27 +129,32 @@ def fit_rpinn(bundle, data, config, device, dtype, progress):
         return ly, {"loss_y": float(ly.detach())}
 
     def full_data_only():
-        idx, wd, _ = lay.full()
-        err = net(lay.t, cov_all) - y_norm
-        ly = (wd.unsqueeze(-1) * err * err).sum() / len(fitted)
+        err = net(full.t, full.take(cov_all) if covs else None, rows=full.rows) - full.take(y_norm)
+        ly = (full.wd.unsqueeze(-1) * err * err).sum() / len(fitted)
         return ly, {"loss_y": float(ly.detach())}
 
     joins = Joins(lay, fitted, _join_counts(bundle, roles, config, K) if not covs else {},
                   smooth=lay.series.smooth_boundary(), smooth_counts={} if covs else {n: K + 1 for n in fitted})
 
     jc = _jump_conditions(bundle, config, lay, fitted, covs, loss_r, roles)
+    # the full batch, packed; the jump conditions' points ride in its spare slots (one network pass for both)
+    full = lay.packed(jc.t if jc is not None else None)
 
-    def jumps_now():
-        return (jc.forms(net, engine), jc.weights(lay.t)) if jc is not None else None
+    def jumps_at(b, d):
+        """The jump conditions' forms and weights (None without them): from the batch's extra points when it
+        has them (the full batch), else from a pass of their own."""
+        if jc is None:
+            return None
+        return (jc.forms_at(b.at_extra(d)) if b.extra is not None else jc.forms(net, engine)), jc.weights(lay.t)
 
-    def joint(idx, wd, wc):
-        jets, pred0 = jets_at(idx)
-        ly = data_loss(pred0, idx, wd)
+    def joint(b):
+        jets, d = jets_at(b)
+        ly = data_loss(d[0], b)
         forms = loss_r.forms(jets)                                      # shared by the solve and the loss
-        jumps = jumps_now()
+        jumps = jumps_at(b, d)
         if use_varpro:
-            pars.values = loss_r.solve(jets, wc, forms, jumps)
-        lr_ = loss_r.loss(jets, pars.current(), wc, forms, jumps)
+            pars.values = loss_r.solve(jets, b.wc, forms, jumps)
+        lr_ = loss_r.loss(jets, pars.current(), b.wc, forms, jumps)
         loss = config.w_y * ly + config.w_r * lr_
         parts = {"loss_y": float(ly.detach()), "loss_r": float(lr_.detach())}
         lc = joins.loss(net, engine)
@@ -171,30 +175,30 @@ def fit_rpinn(bundle, data, config, device, dtype, progress):
         trainer.lbfgs("warm-up L-BFGS", full_data_only, config.warmup_lbfgs, config.tol, config.patience,
                       params=list(net.parameters()))
         # 2. ARR scales and initial parameters from the warm-up surrogate
-        full = lay.full()
-        jets, pred0 = jets_at(full[0])           # the warm-up surrogate: it does not change in this step
+        jets, d = jets_at(full)                  # the warm-up surrogate: it does not change in this step
+        jumps, colloc = jumps_at(full, d), full.colloc
         if config.arr_scale != "none":
-            loss_r.set_scales({n: v[:, lay.colloc] for n, v in jets.items()},
+            loss_r.set_scales({n: v[:, colloc] for n, v in jets.items()},
                               {n: torch.as_tensor(loss_r.guess[n], dtype=dtype, device=device) for n in names})
         reduced = None
         if use_varpro:
-            pars.values = loss_r.solve(jets, full[2], jumps=jumps_now())
+            pars.values = loss_r.solve(jets, full.wc, jumps=jumps)
         elif config.varpro:     # not affine (or normalised): the reduced solve gives a data-driven start
-            reduced = loss_r.reduce(jets, full[2], pars.report(), jumps=jumps_now())
+            reduced = loss_r.reduce(jets, full.wc, pars.report(), jumps=jumps)
             if reduced is not None:
                 pars.assign(reduced)
         if config.arr_scale == "balanced" and (use_varpro or reduced is not None):   # else "data"
-            target = float(data_loss(pred0, full[0], full[1]).detach()) * config.balance
-            loss_r.set_residual_scales({n: v[:, lay.colloc] for n, v in jets.items()}, pars.current(), target)
+            target = float(data_loss(d[0], full).detach()) * config.balance
+            loss_r.set_residual_scales({n: v[:, colloc] for n, v in jets.items()}, pars.current(), target)
         if joins.active:
-            joins.set_scales(jets, full[1])
+            joins.set_scales(jets, full.wd)
         # 3. joint training
-        trainer.adam("joint", lambda g: joint(*lay.sample(config.batch_size, g)), config.epochs, batches,
-                     config.lr, gen, config.tol, config.patience)
-        trainer.lbfgs("joint L-BFGS", lambda: joint(*full), config.lbfgs_iters, config.tol, config.patience)
+        trainer.adam("joint", lambda g: joint(lay.batch(*lay.sample(config.batch_size, g))), config.epochs,
+                     batches, config.lr, gen, config.tol, config.patience)
+        trainer.lbfgs("joint L-BFGS", lambda: joint(full), config.lbfgs_iters, config.tol, config.patience)
         if use_varpro:
-            jets, _ = jets_at(full[0])
-            pars.values = loss_r.solve(jets, full[2], jumps=jumps_now())
+            jets, d = jets_at(full)
+            pars.values = loss_r.solve(jets, full.wc, jumps=jumps_at(full, d))
     except TrainingError as exc:
         exc.result = _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted,
                              covs, cov_all, arrs, loss_r, jc)

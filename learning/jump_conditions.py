@@ -103,7 +103,11 @@ class JumpConditions:
     def forms(self, net, engine) -> torch.Tensor:
         """``(len(poly.rows), n_jumps)``: every relation's parameter-monomial coefficients integrated
         across every jump (zero for the relations whose condition is undefined)."""
-        d = net.jets(self.t, None, self.order, engine)        # (order+1, S, 2, n_out)
+        return self.forms_at(net.jets(self.t, None, self.order, engine))
+
+    def forms_at(self, d: torch.Tensor) -> torch.Tensor:
+        """:meth:`forms` from the jets ``d`` ``(>= order+1, S, 2, n_out)`` of the networks at :attr:`t` (e.g.
+        evaluated with the other points of a packed batch, :meth:`~rpinn.learning.layout.Layout.packed`)."""
         b = self._bounds_index(d.device)
         left = d[:, :-1, 1, :][:, b]                          # (order+1, n_jumps, n_out): limits at each jump
         right = d[:, 1:, 0, :][:, b]

@@ -5,13 +5,35 @@ Segment ``s`` holds ``n_s`` samples stored at positions ``0..n_s-1`` of row
 weighted sums ``sum w * e^2`` with weights that make a full batch an ordinary
 mean over the real samples and a mini-batch (the same number of random samples
 from every segment) an unbiased estimate of it.
+
+The networks are evaluated on a :class:`Batch`: ``R`` rows of ``L`` points,
+every row belonging to one segment (its network). A mini-batch has one row per
+segment. The full batch is *packed* (:meth:`Layout.packed`): segments of
+unequal length would leave ``S M - N`` padded points, evaluated for nothing
+(49 % more points than samples on the friction drive's eight segments), so each
+segment's samples fill ``ceil(n_s / L)`` rows of a common length ``L`` chosen
+to leave the fewest spare slots; spare slots repeat the segment's last sample
+with weight 0, and extra points (e.g. the jump conditions' points at the
+segment ends) can ride in them.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import torch
 
 from .series import Series
+
+
+ROW_COST = 64
+"""The fixed cost of one more row of a packed batch, in points: on the friction drive's eight segments
+(10000 samples, 2x24 networks, order 2) a forward and backward Taylor pass cost about ``a (1 + 55 / L)`` per
+slot for rows of ``L`` points (measured for ``L`` from 83 to 1861)."""
+
+MAX_ROWS = 64
+"""Most rows one segment is cut into by :meth:`Layout.packed` (at the default cost, rows of a few hundred
+points are the cheapest: far fewer rows than this)."""
 
 
 class Layout:
@@ -92,6 +114,54 @@ class Layout:
             return x.gather(1, idx)
         return x.gather(1, idx.unsqueeze(-1).expand(-1, -1, x.shape[-1]))
 
+    def batch(self, idx: torch.Tensor, wd: torch.Tensor, wc: torch.Tensor) -> "Batch":
+        """The :class:`Batch` of positions ``idx`` ``(S, B)`` (row ``s`` of segment ``s``), e.g. of :meth:`sample`."""
+        flat = idx + (torch.arange(self.S, device=self.device) * self.M)[:, None]
+        return Batch(self, None, flat, wd, wc)
+
+    def packed(self, extra: torch.Tensor | None = None, row_cost: float = ROW_COST) -> "Batch":
+        """The full batch in rows of one length ``L`` (module docstring), with ``extra`` ``(S, E)`` times
+        evaluated by each segment's network (``E`` spare slots of its last row; ``Batch.extra`` finds them).
+
+        ``L`` minimises the estimated cost ``R (L + row_cost)`` of ``R = sum ceil((n_s + E) / L)`` rows
+        (:data:`ROW_COST`; the longest rows on a tie). For given row counts ``r_s`` the shortest rows are
+        ``L = max ceil((n_s + E) / r_s)``, so the candidates are the ``ceil((n_s + E) / r)`` for ``r`` up to
+        :data:`MAX_ROWS` rows per segment.
+        """
+        E = 0 if extra is None else int(extra.shape[1])
+        need = np.asarray([int(n) + E for n in self.lengths.tolist()])
+        Ls = np.unique(-(-need[:, None] // np.arange(1, MAX_ROWS + 1)))
+        cost = (-(-need[:, None] // Ls)).sum(0) * (Ls + row_cost)
+        L = int(Ls[len(Ls) - 1 - int(np.argmin(cost[::-1]))])
+        rows, flat, t_extra = [], [], []
+        for s, n in enumerate(self.lengths.tolist()):
+            r = math.ceil((n + E) / L)
+            pos = np.minimum(np.arange(r * L), n - 1)                  # spare slots: the last sample again
+            rows += [s] * r
+            flat.append(s * self.M + pos)
+        flat = torch.as_tensor(np.concatenate(flat).reshape(-1, L), device=self.device)
+        rows = torch.as_tensor(rows, device=self.device)
+        spare = torch.ones(flat.shape, dtype=torch.bool, device=self.device)
+        start = 0
+        for s, n in enumerate(self.lengths.tolist()):
+            spare.view(-1)[start:start + n] = False
+            start += math.ceil((n + E) / L) * L
+        wd = torch.where(spare, 0.0, self.w_data.reshape(-1)[flat])
+        wc = torch.where(spare, 0.0, self.w_colloc.reshape(-1)[flat])
+        b = Batch(self, rows, flat, wd, wc)
+        b.real = ~spare
+        if E:
+            # extra point e of segment s: slot n_s + e of the segment's slots (always spare: n_s + E <= r L)
+            firsts, start = [], 0
+            for s, n in enumerate(self.lengths.tolist()):
+                firsts.append(start + n)
+                start += math.ceil((n + E) / L) * L
+            b.extra = torch.as_tensor(firsts, device=self.device)[:, None] + torch.arange(E, device=self.device)
+            tt = b.t.reshape(-1).clone()
+            tt[b.extra.reshape(-1)] = extra.reshape(-1).to(tt.dtype)
+            b.t = tt.view(flat.shape)
+        return b
+
     def to_numpy(self, x: torch.Tensor) -> np.ndarray:
         """``(S, M, ...)`` back to the original sample order ``(N, ...)``."""
         out = np.empty((self.series.n,) + tuple(x.shape[2:]))
@@ -99,3 +169,38 @@ class Layout:
         for s, idx in enumerate(self.segments):
             out[idx] = xn[s, :len(idx)]
         return out
+
+
+
+class Batch:
+    """Points where the networks are evaluated: ``R`` rows of ``L`` positions of a :class:`Layout`.
+
+    Attributes
+    ----------
+    rows : ``(R,)`` segment (network) of every row, or None when row ``s`` is segment ``s``
+    flat : ``(R, L)`` index into the layout's ``(S, M)`` tensors flattened
+    t : ``(R, L)`` times; wd, wc : ``(R, L)`` data and collocation weights (0 on spare slots)
+    real : ``(R, L)`` bool, the slots that hold a sample (None: all of them)
+    extra : ``(S, E)`` flat slot index of the extra points of every segment (None: none)
+    """
+
+    def __init__(self, layout: Layout, rows, flat, wd, wc):
+        self.layout, self.rows, self.flat, self.wd, self.wc = layout, rows, flat, wd, wc
+        self.t = self.take(layout.t)
+        self.real = None
+        self.extra = None
+
+    @property
+    def colloc(self) -> torch.Tensor:
+        """``(R, L)`` bool: the slots that hold a collocation sample (in the order of ``layout.colloc``)."""
+        c = self.take(self.layout.colloc)
+        return c if self.real is None else c & self.real
+
+    def take(self, x: torch.Tensor) -> torch.Tensor:
+        """``(S, M, ...)`` tensor at the batch's positions, ``(R, L, ...)``."""
+        return x.reshape(-1, *x.shape[2:])[self.flat]
+
+    def at_extra(self, x: torch.Tensor) -> torch.Tensor:
+        """The extra points of ``x`` ``(..., R, L, n)``: ``(..., S, E, n)``."""
+        lead = x.shape[:-3]
+        return x.reshape(*lead, -1, x.shape[-1])[..., self.extra, :]

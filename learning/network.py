@@ -55,6 +55,12 @@ class BatchedMLP(nn.Module):
     def layers(self):
         return list(zip(self.weights, self.biases))
 
+    def rows(self, rows: torch.Tensor | None):
+        """The networks ``rows`` ``(R,)`` as a stack of ``R`` (``self`` when None): row ``r`` is network
+        ``rows[r]``, its weights gathered (differentiably) so that one batched pass evaluates segments cut into
+        several rows (:meth:`~rpinn.learning.layout.Layout.packed`)."""
+        return self if rows is None else _Rows(self, rows)
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         layers = self.layers()
         for i, (w, b) in enumerate(layers):
@@ -62,6 +68,21 @@ class BatchedMLP(nn.Module):
             if i < len(layers) - 1:
                 x = _Tanh.apply(x)
         return x
+
+
+class _Rows:
+    """A :class:`BatchedMLP` seen through a row -> network index (what the derivative engines read)."""
+
+    def __init__(self, net: BatchedMLP, rows: torch.Tensor):
+        self.weights = [w.index_select(0, rows) for w in net.weights]
+        self.biases = [b.index_select(0, rows) for b in net.biases]
+        self.n_in, self.n_out, self.n_nets, self.hidden = net.n_in, net.n_out, int(rows.shape[0]), net.hidden
+
+    def layers(self):
+        return list(zip(self.weights, self.biases))
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        return BatchedMLP.forward(self, x)
 
 
 class _Tanh(torch.autograd.Function):
@@ -118,20 +139,23 @@ class SignalSurrogate(nn.Module):
         with torch.no_grad():
             self.net.biases[-1].copy_(seg_means.unsqueeze(1).to(self.net.biases[-1].dtype))
 
-    def inputs(self, t: torch.Tensor, cov: torch.Tensor | None = None) -> torch.Tensor:
-        tau = (t - self.centres[:, None]) / self.halves[:, None]
+    def inputs(self, t: torch.Tensor, cov: torch.Tensor | None = None, rows=None) -> torch.Tensor:
+        c, h = (self.centres, self.halves) if rows is None else (self.centres[rows], self.halves[rows])
+        tau = (t - c[:, None]) / h[:, None]
         parts = ([cov] if self.n_cov else []) + [tau.unsqueeze(-1)]
         return torch.cat(parts, dim=-1)
 
-    def forward(self, t: torch.Tensor, cov: torch.Tensor | None = None) -> torch.Tensor:
-        """Standardised outputs ``(S, M, n_out)`` at times ``t`` ``(S, M)``."""
-        return self.net(self.inputs(t, cov))
+    def forward(self, t: torch.Tensor, cov: torch.Tensor | None = None, rows=None) -> torch.Tensor:
+        """Standardised outputs ``(S, M, n_out)`` at times ``t`` ``(S, M)``; with ``rows`` ``(R,)``, ``t`` is
+        ``(R, M)`` and row ``r`` is evaluated by network ``rows[r]`` (:meth:`BatchedMLP.rows`)."""
+        return self.net.rows(rows)(self.inputs(t, cov, rows))
 
-    def jets(self, t, cov, order: int, engine) -> torch.Tensor:
-        """Physical signals and derivatives ``(order+1, S, M, n_out)``."""
-        d = engine.derivatives(self.net, self.inputs(t, cov), self.n_cov, order)
+    def jets(self, t, cov, order: int, engine, rows=None) -> torch.Tensor:
+        """Physical signals and derivatives ``(order+1, S, M, n_out)`` (``rows`` as in :meth:`forward`)."""
+        d = engine.derivatives(self.net.rows(rows), self.inputs(t, cov, rows), self.n_cov, order)
         k = torch.arange(order + 1, dtype=d.dtype, device=d.device)
-        tscale = self.halves[None, :] ** (-k[:, None])            # (K+1, S)
+        halves = self.halves if rows is None else self.halves[rows]
+        tscale = halves[None, :] ** (-k[:, None])                 # (K+1, S)
         out = d * tscale[:, :, None, None] * self.scale()
         out[0] = out[0] + self.mean
         return out
