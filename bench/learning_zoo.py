@@ -20,7 +20,7 @@ and on the same data,
   The Jacobian's finite differences are integrated as one batch (one RK4 pass for all columns).
 
 Printed per model: per-parameter relative errors (mean and max over seeds, %) of rpinn and the
-baseline, seconds per fit, the parameters rpinn flags as non-identifiable (``identifiable`` in
+baseline, seconds per fit, which start the refinement reported (``refinement.started_from``), the parameters rpinn flags as non-identifiable (``identifiable`` in
 ``result.to_dict()['parameters']``, when present) and those that are not identifiable from the
 literature (with their identifiable combination, whose error is reported instead); last, one line
 per method: "N of M identifiable parameters within 1 % on every seed". Not a test.
@@ -39,7 +39,7 @@ import numpy as np
 #: the zoo (docs/zoo.md), in print order
 ZOO = ("lotka_volterra", "pk_two_step", "pk_two_smooth", "duffing", "van_der_pol", "fitzhugh_nagumo",
        "sir_scaled", "three_tank_pumps", "kinetics_abc", "two_mass_spring", "rlc_nonlinear",
-       "dc_motor", "two_compartment")
+       "dc_motor", "two_compartment", "three_tank_torricelli")
 QUICK = ("duffing", "kinetics_abc", "sir_scaled")
 
 #: what the literature says is NOT identifiable, and the identifiable combinations reported instead
@@ -130,6 +130,7 @@ def output_error(model, data, clean):
     from scipy.optimize import least_squares
 
     t0 = time.perf_counter()
+    model = getattr(model, "original", None) or model   # a polynomial twin: the model as written (sqrt, ...)
     oe = OutputErrorModel(model, [z for z in model.algebraic if z in data.meta.get("inputs", {})])
     t = np.asarray(data.t, dtype=float)
     n, dt = len(t), float(t[1] - t[0])
@@ -239,7 +240,7 @@ def run_model(name, seeds):
     row = {"model": name,
            "quantities": {q: {"true": v, "rpinn": [], "rpinn_stage": [], "baseline": []} for q, v in truth.items()},
            "rpinn_seconds": [], "baseline_seconds": [], "flagged_non_identifiable": [], "entry": None,
-           "reported": [], "warnings": [],
+           "reported": [], "started_from": [], "refinement_rms": [], "warnings": [],
            "non_identifiable_literature": list(LITERATURE.get(name, {}).get("non_identifiable", ())),
            "errors": []}
     for seed in seeds:
@@ -252,6 +253,9 @@ def run_model(name, seeds):
             est = dict(res.estimates)
             stage = dict(getattr(res, "rpinn_estimates", None) or est)
             row["reported"].append(getattr(res, "reported", "rpinn"))
+            info = getattr(res, "refinement", None) or {}
+            row["started_from"].append(info.get("started_from"))
+            row["refinement_rms"].append(info.get("rms"))
             row["warnings"].extend(f"seed {seed}: {w}" for w in getattr(res, "warnings", []))
             flagged = sorted(p for p, ok in flags_of(res).items() if ok is False)
             row["flagged_non_identifiable"] = sorted(set(row["flagged_non_identifiable"]) | set(flagged))
@@ -296,6 +300,8 @@ def print_row(row):
               f"{pct(d['rpinn_stage'], 'max'):>18s} {pct(d['baseline'], 'mean'):>11s} {pct(d['baseline'], 'max'):>10s}")
     if row["reported"]:
         print(f"rpinn reported: {', '.join(row['reported'])}")
+    if any(row["started_from"]):
+        print(f"refined from: {'; '.join(str(s) for s in row['started_from'])}")
     lit = row["non_identifiable_literature"]
     print(f"not identifiable (literature): {', '.join(lit) or 'none'};  "
           f"flagged by rpinn: {', '.join(row['flagged_non_identifiable']) or 'none'}")

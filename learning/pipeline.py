@@ -52,7 +52,8 @@ def fit_model(source: Any, data: Any = None, config: FitConfig | str | os.PathLi
         simulator (:func:`rpinn.learning.refinement.refine`; needs a model, not a bundle alone).
         The result keeps both sets of estimates and says which it reports and why.
     refine_seconds : float
-        Time budget of the refinement.
+        CPU-time budget of each output-error solve of the refinement (all of them together: twice
+        that, :data:`rpinn.learning.refinement.TOTAL_BUDGET`).
 
     Raises
     ------

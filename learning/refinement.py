@@ -12,7 +12,10 @@ estimates are then reported with a warning.
 Which estimates are reported: the refined ones when they explain the data at
 least as well as the R-PINN's (the output-error cost at the R-PINN estimates,
 with only the initial state fitted, against the refined cost); the result keeps
-both and says which and why. A *model-mismatch* warning is raised when the
+both and says which and why. Which start: the R-PINN estimates first; when their refinement
+stays above the noise, the starts of :func:`candidates` (the same estimates by horizon
+continuation, then the model's guesses) until one reaches the noise level, the lowest output error
+winning. A *model-mismatch* warning is raised when the
 reported fit leaves output residuals well above the data's noise level
 (:data:`MISMATCH_RMS` noise standard deviations).
 
@@ -24,6 +27,7 @@ errors by the delta method when a covariance is known).
 from __future__ import annotations
 
 import math
+import time
 from fractions import Fraction
 from typing import Any, Mapping
 
@@ -40,7 +44,15 @@ MISMATCH_RMS = 1.5
 A consistent fit gives ``1 ± 1/sqrt(2n)`` (n samples) up to the noise estimate's error (about 10 %,
 :func:`rpinn.elimination.simulation.refine.refine_output_error`); 1.5 leaves room for both."""
 
-__all__ = ["REFINE_MODES", "MISMATCH_RMS", "POOR", "annotate", "combine", "data_warnings", "refine", "evaluate"]
+TOTAL_BUDGET = 2.0
+"""All the refinement's solves together stop after this many times its ``seconds`` (each solve
+has ``seconds`` at most)."""
+
+RPINN_START = "the R-PINN estimates"
+GUESS_START = "the model's guesses"
+
+__all__ = ["REFINE_MODES", "MISMATCH_RMS", "POOR", "TOTAL_BUDGET", "annotate", "candidates", "combine",
+           "data_warnings", "refine", "evaluate"]
 
 
 def evaluate(node: dict, values: Mapping[str, float]) -> float:
@@ -65,9 +77,13 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
            seconds: float = 30.0, guesses: Mapping[str, float] | None = None) -> FitResult:
     """Refine ``result`` in place by output error on ``source``'s simulator (see the module docstring).
 
-    ``guesses`` (the bundle's parameter guesses): a second start, tried only when the refinement
-    from the R-PINN estimates leaves an output residual above :data:`MISMATCH_RMS` noise levels;
-    the lower output error wins and ``refinement.started_from`` says which."""
+    The refinement from the R-PINN estimates comes first. When it leaves an output residual
+    above :data:`MISMATCH_RMS` noise levels (a local minimum of a multimodal cost, or a start
+    outside the basin), the other starts of :func:`candidates` are tried in order until one
+    explains the data to the noise level; the lowest output error wins and
+    ``refinement.started_from`` says which and ``refinement.attempts`` lists what each start
+    reached. ``seconds`` (CPU seconds) bounds each solve; all of them together stop after
+    :data:`TOTAL_BUDGET` times ``seconds``."""
     result.rpinn_estimates = dict(result.estimates)
     if mode == "none":
         result.reported, result.reason = "rpinn", "refinement switched off (refine = none)"
@@ -80,16 +96,25 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
         result.warnings.append("output-error refinement skipped: " + result.reason)
         return result
     start = {k: v for k, v in result.estimates.items() if v is not None and math.isfinite(v)}
+    deadline = time.process_time() + TOTAL_BUDGET * seconds     # CPU seconds, as each solve's budget
+    tried = []
     try:
         base = source.refine(data, start, free=(), seconds=seconds / 3)
         ref = source.refine(data, start, seconds=seconds)
-        origin = "the R-PINN estimates"
-        if _worst(ref.rms) > MISMATCH_RMS and guesses:
-            # the R-PINN start may lie outside the output-error minimum's basin (e.g. a relation of
-            # high order whose derivatives the networks give poorly): try the model's guesses too
-            alt = source.refine(data, guesses, seconds=seconds)
+        origin = RPINN_START
+        tried.append(_attempt(origin, ref))
+        done = [(start, False)]
+        for label, values, continued in candidates(start, guesses)[1:]:
+            left = deadline - time.process_time()
+            if _worst(ref.rms) <= MISMATCH_RMS or left <= 0:
+                break
+            if (values, continued) in done:       # guesses equal to the R-PINN estimates: tried already
+                continue
+            done.append((values, continued))
+            alt = source.refine(data, values, seconds=min(seconds, left), continuation=continued)
+            tried.append(_attempt(label, alt))
             if math.isfinite(alt.cost) and (not math.isfinite(ref.cost) or alt.cost < ref.cost):
-                ref, origin = alt, "the model's guesses (from the R-PINN estimates it stayed far above the noise)"
+                ref, origin = alt, label
     except RpinnError as exc:
         result.reported = "rpinn"
         result.reason = f"the output-error refinement failed ({exc.what})"
@@ -97,6 +122,7 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
         return result
     info = ref.to_dict()
     info["started_from"] = origin
+    info["attempts"] = tried
     info["rpinn_cost"], info["rpinn_rms"] = _clean(base.cost), {k: _clean(v) for k, v in base.rms.items()}
     result.refinement = info
     better = math.isfinite(ref.cost) and (not math.isfinite(base.cost) or ref.cost <= base.cost)
@@ -108,7 +134,8 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
         result.reported = "output-error"
         result.reason = (f"the refined fit explains the data better: output RMS {_fmt_rms(base.rms)} -> "
                          f"{_fmt_rms(ref.rms)} noise levels" + ("" if ref.success else f" ({ref.message})")
-                         + ("" if origin == "the R-PINN estimates" else f"; refined from {origin}"))
+                         + ("" if origin == RPINN_START else f"; refined from {origin} (from the R-PINN "
+                                                             "estimates it stayed far above the noise)"))
         rms = ref.rms
     else:
         result.reported = "rpinn"
@@ -125,6 +152,26 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
         result.warnings.append(f"parameter {name} ended at its bound: the data do not pull it inside; check the "
                                f"bound or the excitation of the record")
     return combine(result)
+
+
+def candidates(start: Mapping[str, float], guesses: Mapping[str, float] | None) -> list[tuple[str, dict, bool]]:
+    """The starts of the refinement, in the order tried: (label, parameter values, horizon continuation).
+
+    The R-PINN estimates on the whole record first; then the same estimates by horizon continuation
+    (growing prefixes of the record, :func:`rpinn.elimination.simulation.refine.refine_output_error`
+    with ``continuation=True``: the standard globalisation of an output-error fit whose cost is
+    multimodal over a long record); then the model's ``guesses`` by horizon continuation and on the
+    whole record (an R-PINN start far off, e.g. from a relation of high order whose derivatives the
+    networks give poorly)."""
+    out = [(RPINN_START, dict(start), False), (RPINN_START + ", by horizon continuation", dict(start), True)]
+    if guesses:
+        out += [(GUESS_START + ", by horizon continuation", dict(guesses), True), (GUESS_START, dict(guesses), False)]
+    return out
+
+
+def _attempt(label: str, ref: Any) -> dict:
+    return {"start": label, "cost": _clean(ref.cost), "rms": {k: _clean(v) for k, v in ref.rms.items()},
+            "estimates": {k: _clean(v) for k, v in ref.estimates.items()}, "seconds": _clean(getattr(ref, "seconds", math.nan))}
 
 
 POOR = 0.5

@@ -14,6 +14,17 @@ not determine (singular values below ``1e-8`` of the largest) are left out of th
 pseudo-inverse and every variable that has a component along them gets an infinite standard
 error. :func:`cramer_rao` gives the bound for known noise at the true values (simulated data).
 
+Horizon continuation (``continuation=True``): the output-error cost of a long record is
+multimodal when the response oscillates or integrates over many time constants (a start whose
+simulated response drifts out of phase sits in a local minimum, e.g. a stiffness near 0 with a
+large damping). The standard remedy is to fit a short prefix of the record first, where the
+basin of the true minimum is wide, and to extend the horizon: the record's first ``n/8``,
+``n/4``, ``n/2`` samples and then all of them (:func:`horizons`: halvings down to
+:data:`MIN_PREFIX` samples, at most :data:`CONTINUATION_STAGES` stages), each stage started from
+the previous stage's parameters *and initial state*, the noise levels those of the whole
+record. The budget is shared in proportion to the stages' lengths; ``horizons`` in the result
+lists what each stage reached.
+
 A trial point at which the simulation fails (diverges, a Newton block fails) is not an error:
 its samples from the failure on get the residual :data:`.output_error.PENALTY` (noise units), so the solver
 steps back. The ``seconds`` budget stops the solve at the best point so far (``success`` False,
@@ -23,6 +34,9 @@ References
 ----------
 Ljung, L. (1999). System Identification: Theory for the User, 2nd ed., Prentice Hall,
 Sec. 7.3 (output-error methods) and Sec. 9.2 (asymptotic covariance of the estimate).
+Bock, H. G. (1983). Recent advances in parameter identification techniques for ODE, in
+Numerical Treatment of Inverse Problems in Differential and Integral Equations, Birkhäuser
+(why long-horizon single shooting is multimodal; growing horizons and multiple shooting).
 Bard, Y. (1974). Nonlinear Parameter Estimation, Academic Press, Ch. 7 (Gauss–Newton covariance).
 Kay, S. M. (1993). Fundamentals of Statistical Signal Processing: Estimation Theory,
 Prentice Hall, Sec. 3.9 (Cramér–Rao bound for a signal in white Gaussian noise).
@@ -39,6 +53,13 @@ import numpy as np
 from ..arr import DataError
 from .output_error import OutputErrorProblem, finite_jacobian, gauss_newton_covariance, variable_scales
 from .replay import Replay, noise_level, state_label
+
+CONTINUATION_STAGES = 4
+"""Stages of the horizon continuation: prefixes of n/8, n/4, n/2 and n samples (fewer when short)."""
+
+MIN_PREFIX = 100
+"""Fewest samples of the continuation's first prefix (and at least 10 per estimated variable)."""
+
 
 class _OutOfTime(Exception):
     pass
@@ -73,6 +94,8 @@ class Refinement:
     at_bounds: tuple[str, ...] = ()
     n_samples: int = 0
     input_levels: dict[str, list[float]] = field(default_factory=dict)
+    #: horizon continuation: per stage its samples, cost, output rms, evaluations and estimates
+    horizons: list[dict[str, Any]] = field(default_factory=list)
     #: the pseudo-inverse covariance without the ``inf`` mask: right for identifiable combinations
     covariance_pseudo: dict[str, dict[str, float]] = field(default_factory=dict)
 
@@ -92,6 +115,9 @@ class Refinement:
             "n_samples": int(self.n_samples),
             "input_levels": {k: [f(v) for v in vs] for k, vs in self.input_levels.items()},
             "covariance_pseudo": {k: {j: f(v) for j, v in row.items()} for k, row in self.covariance_pseudo.items()},
+            "horizons": [{"samples": int(h["samples"]), "cost": f(h["cost"]), "nfev": int(h["nfev"]),
+                          "rms": {k: f(v) for k, v in h["rms"].items()},
+                          "estimates": {k: f(v) for k, v in h["estimates"].items()}} for h in self.horizons],
         }
 
 
@@ -116,7 +142,8 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
                         seconds: float = 30.0, free: Sequence[str] | None = None,
                         sigmas: Mapping[str, float] | None = None, estimate_initial: bool = True,
                         solver: str | None = None, max_nfev: int | None = None,
-                        input_levels: bool = True, estimate_inputs: bool = True) -> Refinement:
+                        input_levels: bool = True, estimate_inputs: bool = True,
+                        continuation: bool = False) -> Refinement:
     """Refine ``start`` by output-error least squares on ``data`` (see the module docstring).
 
     Parameters
@@ -130,8 +157,9 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         Start values of the initial state (labels ``x``, ``der(x)``); the others come from the
         first output samples, the model's ``simulation.initial``, or 0.
     seconds : float
-        Budget for the solve; when it runs out the best point so far is returned with
-        ``success=False``.
+        Budget for the solve in CPU seconds of this process (``time.process_time``, so that the
+        load of a shared machine does not change the result); when it runs out the best point so
+        far is returned with ``success=False``. ``Refinement.seconds`` is the wall time taken.
     free : parameters to estimate (default all); the others stay at ``start``.
     sigmas : {output: noise std}, optional
         Known noise levels; default: estimated from the data.
@@ -147,8 +175,15 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         Estimate the segment levels of a step input too (default), each with its own samples as
         measurements (noise level estimated from them): the errors-in-variables estimate, which
         keeps the input's measurement noise out of the parameters.
+    continuation : bool
+        Horizon continuation (see the module docstring): fit growing prefixes of the record, each
+        from the previous one's estimates, instead of the whole record at once.
     """
     model = getattr(model, "original", None) or model  # a polynomial twin: the original model
+    options = dict(seconds=seconds, free=free, sigmas=sigmas, estimate_initial=estimate_initial, solver=solver,
+                   max_nfev=max_nfev, input_levels=input_levels, estimate_inputs=estimate_inputs)
+    if continuation:
+        return _continued(model, data, start, initial_states, options)
     t_begin = time.perf_counter()
     outputs = tuple(y for y in model.outputs if y in data.outputs)
     if not outputs:
@@ -194,10 +229,10 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
 
     best = {"cost": math.inf, "z": z0.copy(), "r": None}
     last = {"z": None, "r": None}
-    deadline = t_begin + float(seconds)
+    deadline = time.process_time() + float(seconds)     # CPU time: a loaded machine changes no result
 
     def fun(z):
-        if time.perf_counter() > deadline:
+        if time.process_time() > deadline:
             raise _OutOfTime
         r = problem.residual(z)
         c = 0.5 * float(r @ r)
@@ -229,7 +264,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
                 message = f"the evaluation limit ran out ({sol.nfev} evaluations); {message}"
     except _OutOfTime:
         success = False
-        message = (f"the time budget of {seconds:g} s ran out after {problem.nfev} simulations; "
+        message = (f"the time budget of {seconds:g} CPU s ran out after {problem.nfev} simulations; "
                    f"the best point so far is returned")
     z = best["z"]
     if best["r"] is None:
@@ -273,6 +308,70 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         at_bounds=at_bounds, n_samples=int(n_res), input_levels=levels)
 
 
+def horizons(n: int, n_vars: int) -> list[int]:
+    """Sample counts of the continuation's stages on a record of ``n`` samples with ``n_vars``
+    estimated variables: ``n`` halved while the prefix keeps :data:`MIN_PREFIX` samples (and 10 per
+    variable), at most :data:`CONTINUATION_STAGES` stages, shortest first."""
+    floor = max(MIN_PREFIX, 10 * n_vars)
+    sizes = [int(n)]
+    while len(sizes) < CONTINUATION_STAGES and sizes[-1] // 2 >= floor:
+        sizes.append(sizes[-1] // 2)
+    return sizes[::-1]
+
+
+@dataclass
+class _Prefix:
+    """The first ``n`` samples of a record (what :func:`refine_output_error` reads of a data set)."""
+
+    t: np.ndarray
+    inputs: dict[str, np.ndarray]
+    outputs: dict[str, np.ndarray]
+    jump_times: dict[str, list[float]]
+
+    @classmethod
+    def of(cls, data, n: int) -> "_Prefix":
+        t = np.asarray(data.t, dtype=float)
+        end = float(t[n - 1])
+        return cls(t[:n], {k: np.asarray(v)[:n] for k, v in data.inputs.items()},
+                   {k: np.asarray(v)[:n] for k, v in data.outputs.items()},
+                   {k: [float(x) for x in v if float(x) <= end]
+                    for k, v in (getattr(data, "jump_times", None) or {}).items()})
+
+
+def _continued(model, data, start: Mapping[str, float], initial_states, options: dict) -> Refinement:
+    """Horizon continuation (module docstring): growing prefixes, each from the previous estimates."""
+    t_begin, cpu_begin = time.perf_counter(), time.process_time()
+    n = int(np.asarray(data.t).size)
+    outputs = tuple(y for y in model.outputs if y in data.outputs)
+    if outputs and not options["sigmas"]:
+        options["sigmas"] = _noise(data, outputs, data.t)   # the whole record's noise levels in every stage
+    free = tuple(model.parameters) if options["free"] is None else tuple(options["free"])
+    n_states = len(model.states) if options["estimate_initial"] else 0
+    sizes = horizons(n, len(free) + n_states)
+    seconds = float(options["seconds"])
+    params = {p: float(start.get(p, q.guess)) for p, q in model.parameters.items()}
+    first = dict(params)
+    x0 = dict(initial_states) if initial_states else None
+    stages, nfev, res = [], 0, None
+    for i, size in enumerate(sizes):
+        left = seconds - (time.process_time() - cpu_begin)
+        share = left * size / sum(sizes[i:])
+        part = data if size == n else _Prefix.of(data, size)
+        res = refine_output_error(model, part, params, initial_states=x0, **{**options, "seconds": max(share, 0.0)})
+        nfev += res.nfev
+        stages.append({"samples": size, "cost": res.cost, "rms": dict(res.rms), "nfev": res.nfev,
+                       "estimates": dict(res.estimates)})
+        if all(math.isfinite(v) for v in res.estimates.values()):
+            params = dict(res.estimates)
+            if options["estimate_initial"]:
+                x0 = dict(res.initial_states)
+    res.horizons, res.nfev, res.start = stages, nfev, first
+    res.seconds = time.perf_counter() - t_begin
+    note = f"horizon continuation over {len(sizes)} prefixes ({', '.join(str(s) for s in sizes)} samples)"
+    res.message = f"{note}; {res.message}" if res.message else note
+    return res
+
+
 def _simulable_start(problem: OutputErrorProblem, replay: Replay, x: np.ndarray, labels, outputs):
     """``x`` if the model simulates there; else ``x`` with the initial state from the data (then
     the declared one, then zeros); returns the start and a note saying what was replaced."""
@@ -291,7 +390,7 @@ def _simulable_start(problem: OutputErrorProblem, replay: Replay, x: np.ndarray,
 
 
 def _timed(problem: OutputErrorProblem, z, deadline: float) -> np.ndarray:
-    if time.perf_counter() > deadline:
+    if time.process_time() > deadline:
         raise _OutOfTime
     return problem.residual(z)
 

@@ -151,10 +151,15 @@ def test_a_short_record_gets_poorly_determined_warnings():
 class _FakeModel:
     """A duck-typed model whose output-error minimum is at a = 2, reached only from starts a > 1."""
 
-    def refine(self, data, start, free=None, seconds=30.0):
+    def __init__(self, continuation_finds_it=False):
+        self.continuation_finds_it = continuation_finds_it
+        self.calls = []
+
+    def refine(self, data, start, free=None, seconds=30.0, continuation=False):
         from types import SimpleNamespace
+        self.calls.append((dict(start), continuation))
         a0 = start["a"]
-        a = a0 if free == () else (2.0 if a0 > 1.0 else 0.1)       # a local minimum below 1
+        a = a0 if free == () else (2.0 if a0 > 1.0 or (continuation and self.continuation_finds_it) else 0.1)
         cost = 0.5 * 400 * (1.0 + (a - 2.0) ** 2 * 100)
         rms = {"y": (2 * cost / 400) ** 0.5}
         return SimpleNamespace(estimates={"a": a, "b": 1.0}, std_errors={"a": 0.01, "b": 0.01}, covariance={},
@@ -174,3 +179,28 @@ def test_a_bad_rpinn_start_falls_back_on_the_guesses():
                      history={}, config={})
     refine(good, _FakeModel(), None, guesses={"a": 0.5, "b": 1.0})
     assert good.refinement["started_from"] == "the R-PINN estimates" and good.estimates["a"] == 2.0
+
+
+def test_a_local_minimum_is_left_by_horizon_continuation():
+    """From the R-PINN estimates the whole-record fit ends in a local minimum; the horizon
+    continuation from the same start is tried next and wins (no guesses needed); a start that
+    explains the data at once tries nothing else."""
+    from rpinn.learning.refinement import candidates, refine
+    from rpinn.learning.result import FitResult
+    fake = _FakeModel(continuation_finds_it=True)
+    r = FitResult(method="rpinn", estimates={"a": 0.5, "b": 1.0}, true={"a": 2.0}, seconds=0, epochs=0,
+                  history={}, config={})
+    refine(r, fake, None, guesses={"a": 0.4, "b": 1.0})
+    assert r.estimates["a"] == 2.0 and r.refinement["started_from"] == "the R-PINN estimates, by horizon continuation"
+    assert [c for _, c in fake.calls] == [False, False, True]            # base, whole record, continuation
+    assert [a["start"] for a in r.refinement["attempts"]] == ["the R-PINN estimates",
+                                                              "the R-PINN estimates, by horizon continuation"]
+    assert "horizon continuation" in r.reason
+    fake = _FakeModel(continuation_finds_it=True)
+    good = FitResult(method="rpinn", estimates={"a": 1.9, "b": 1.0}, true={"a": 2.0}, seconds=0, epochs=0,
+                     history={}, config={})
+    refine(good, fake, None, guesses={"a": 0.4, "b": 1.0})
+    assert len(fake.calls) == 2 and good.refinement["started_from"] == "the R-PINN estimates"
+    labels = [c[0] for c in candidates({"a": 1.0}, {"a": 2.0})]
+    assert labels == ["the R-PINN estimates", "the R-PINN estimates, by horizon continuation",
+                      "the model's guesses, by horizon continuation", "the model's guesses"]

@@ -158,3 +158,45 @@ def test_input_reconstruction_from_samples():
     assert how == "hold" and np.array_equal(s.values, ramp)
     s, how = input_signal("u", t, np.sin(t), [])
     assert how == "linear" and not s.piecewise_constant and s.mid[0] == pytest.approx(0.5 * math.sin(0.01))
+
+
+def test_horizons_halve_the_record_down_to_a_floor():
+    from rpinn.elimination.simulation.refine import MIN_PREFIX, horizons
+    assert horizons(4000, 7) == [500, 1000, 2000, 4000]          # at most four stages
+    assert horizons(3001, 6) == [375, 750, 1500, 3001]
+    assert horizons(300, 3) == [150, 300] and MIN_PREFIX == 100  # no prefix under 100 samples
+    assert horizons(150, 3) == [150]                             # too short to cut: the whole record
+    assert horizons(1000, 30) == [500, 1000]                     # at least 10 samples per variable
+
+
+def test_horizon_continuation_leaves_the_local_minimum_of_a_long_record():
+    """two_mass_spring (order-4 oscillator, chirp to 2 Hz, x2 measured) from its YAML guesses: the
+    whole-record fit stays in a local minimum far above the noise; fitting the first 125, 250 and
+    then all 500 samples, each from the previous stage, reaches the truth and the noise level."""
+    model = load("two_mass_spring")
+    record = simulate(model, seed=0, dt=0.04)                    # 20 s, 500 samples
+    true = model.true_parameters()
+    guesses = {p: q.guess for p, q in model.parameters.items()}
+    whole = refine_output_error(model, record, guesses)
+    assert whole.rms["y"] > 10, whole.rms                        # the old refinement's end point
+    grown = refine_output_error(model, record, guesses, continuation=True)
+    for p, v in true.items():
+        assert abs(grown.estimates[p] - v) < 0.01 * v, (p, grown.estimates[p])
+    assert 0.8 < grown.rms["y"] < 1.2 and grown.cost < whole.cost / 100
+    assert [h["samples"] for h in grown.horizons] == [125, 250, 500]
+    assert grown.horizons[0]["cost"] < grown.horizons[-1]["cost"]    # each stage's cost on its prefix
+    assert grown.start == guesses and "horizon continuation over 3 prefixes" in grown.message
+    assert grown.nfev == sum(h["nfev"] for h in grown.horizons)
+    json.dumps(grown.to_dict(), allow_nan=False)
+
+
+def test_horizon_continuation_with_step_inputs_reaches_the_same_minimum(dae):
+    """Prefixes cut a step input's segments (jump times past the prefix dropped, levels estimated
+    per stage): from the same start the continuation ends where the whole-record fit does."""
+    model, record, res, _ = dae
+    grown = refine_output_error(model, record, _off(model.true_parameters()), continuation=True)
+    assert [h["samples"] for h in grown.horizons] == [150, 300, 600, 1200]
+    for p in model.parameters:
+        assert grown.estimates[p] == pytest.approx(res.estimates[p], rel=1e-3), p
+    assert grown.rms == pytest.approx(res.rms, rel=1e-3)
+    assert len(grown.input_levels["u"]) == len(record.jump_times["u"]) + 1
