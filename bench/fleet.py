@@ -223,7 +223,10 @@ def main():
             t0 = time.perf_counter()
             long_record(path, nominal, a.long)
             size = os.path.getsize(path) / 2**30
-            print(f"\nout of core: {a.long:.3g} samples written in {time.perf_counter() - t0:.1f} s ({size:.2f} GiB)")
+            from rpinn.elimination.fdi.fleet import MAX_IN_MEMORY
+            how = "out of core" if a.long > MAX_IN_MEMORY else f"in memory (not over MAX_IN_MEMORY = {MAX_IN_MEMORY:.0e})"
+            print(f"\nlong record, {how}: {a.long:.3g} samples written in {time.perf_counter() - t0:.1f} s "
+                  f"({size:.2f} GiB)")
             wall, peak, maxrss, out = run_sampled([RPINN, "residuals", "friction", "--data", path, "--calibrate",
                                                    nominal, "--format", "json", "-o", f"{folder}/long.json"])
             os.remove(path)
