@@ -29,10 +29,12 @@ def residuals(system, data_path, nominal_path, fault_free_until, fmt, plots_dir,
               **fdi):
     """Evaluate the ARRs of SYSTEM on --data: alarms (and when), and the single-fault diagnosis.
 
-    Thresholds are calibrated on fault-free data: --calibrate NOMINAL.csv, an
-    initial window of --data declared fault-free (--fault-free-until T), or by
-    default nominal records simulated by the model at the sampling and noise
-    level of --data (no sample of --data is used). The report says which.
+    Thresholds are calibrated on fault-free data: --calibrate NOMINAL.csv (for one
+    record, each ARR's threshold raised to that of the model's nominal records
+    where higher: one record shows only its own input steps), an initial window of --data
+    declared fault-free (--fault-free-until T), or by default nominal records
+    simulated by the model at the sampling and noise level of --data (no sample
+    of --data is used). The report says which.
 
     A glob or a folder as --data is a fleet: one row per record (-o .parquet or
     .csv), thresholds made once (without --calibrate: simulated at the first
