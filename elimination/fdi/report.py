@@ -105,8 +105,9 @@ def _window_source(until: float, record: Any, default: bool) -> str:
 
 #: Seeds of the nominal records :func:`calibrate_from_model` simulates, in this order, and the most
 #: samples each. At least MODEL_MIN_RECORDS records; more (up to all seeds) until they hold
-#: MODEL_MIN_JUMPS input steps together: each step's response has its own smoothing bias, and a
-#: threshold calibrated on a few steps is exceeded by larger steps of other records.
+#: MODEL_MIN_JUMPS input steps together (none: smooth inputs, MODEL_MIN_RECORDS): each step's
+#: response has its own smoothing bias, and a threshold calibrated on a few steps is exceeded by
+#: larger steps of other records.
 MODEL_SEEDS = tuple(range(1001, 1009))
 MODEL_MIN_RECORDS = 2
 MODEL_MIN_JUMPS = 40
@@ -121,7 +122,8 @@ def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, 
     ``model`` is anything with ``simulate(seed=, t_end=, dt=, snr_db=, parameters=)`` returning ``t``,
     ``inputs``, ``outputs`` and ``jump_times`` (a :class:`rpinn.elimination.model.Model`): each seed
     (default :data:`MODEL_SEEDS`, as many as needed for :data:`MODEL_MIN_JUMPS` input steps, at
-    least :data:`MODEL_MIN_RECORDS`; all those given otherwise)
+    least :data:`MODEL_MIN_RECORDS`, just those when their inputs have no steps; all those given
+    otherwise)
     gives a noise-free nominal record with the model's own input staircase, as long as the record
     (at most :data:`MODEL_MAX_SAMPLES` samples) at its sampling interval, with the generator's
     parameter values and estimator settings (:func:`diagnose` passes one whose windows are fixed for
@@ -145,7 +147,7 @@ def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, 
     sigma = {x: K.noise_level(cols[x], t)[0] for x in generator.orders}
     pieces, steps = [], 0
     for seed in (MODEL_SEEDS if seeds is None else seeds):
-        if seeds is None and len(pieces) >= MODEL_MIN_RECORDS and steps >= MODEL_MIN_JUMPS:
+        if seeds is None and len(pieces) >= MODEL_MIN_RECORDS and (steps >= MODEL_MIN_JUMPS or steps == 0):
             break
         try:
             sim = model.simulate(seed=seed, t_end=n * dt, dt=dt, snr_db=float("inf"),
