@@ -182,3 +182,31 @@ def test_a_model_that_cannot_simulate_leaves_the_record_thresholds(gen, simulate
     plain = diagnose(gen, rec, cal)
     assert rep.calibration.thresholds == plain.calibration.thresholds
     assert "no nominal records simulated by the model" in rep.calibration.source
+
+
+def test_model_calibration_simulates_until_it_has_enough_input_steps(gen, model, simulate_friction):
+    """Each step's response has its own smoothing bias: the model's nominal records are simulated until
+    they hold MODEL_MIN_JUMPS steps (at least MODEL_MIN_RECORDS records, at most len(MODEL_SEEDS)),
+    just MODEL_MIN_RECORDS when the inputs have no steps."""
+    from rpinn.elimination.fdi import report as R
+
+    class Counting:
+        def __init__(self, steps):
+            self.calls, self.steps = 0, steps
+
+        def simulate(self, **kw):
+            self.calls += 1
+            sim = model.simulate(**kw)
+            if not self.steps:
+                sim.jump_times = {}
+            return sim
+
+    rec = as_columns(simulate_friction(seed=2))
+    stepped, smooth = Counting(True), Counting(False)
+    cal = R.calibrate_from_model(gen, stepped, rec)
+    assert " input steps" in cal.source
+    steps = int(cal.source.split(" input steps")[0].rsplit(" ", 1)[1])
+    assert R.MODEL_MIN_RECORDS < stepped.calls <= len(R.MODEL_SEEDS)
+    assert steps >= R.MODEL_MIN_JUMPS and f"{stepped.calls} nominal records" in cal.source
+    R.calibrate_from_model(gen, smooth, rec)
+    assert smooth.calls == R.MODEL_MIN_RECORDS
