@@ -37,6 +37,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--lengths", default="1,3,10,100", help="record lengths in seconds (comma-separated)")
     ap.add_argument("--seeds", type=int, default=20, help="fault-free seeds per length")
+    ap.add_argument("--first-seed", type=int, default=100, help="the first fault-free seed (then the next ones)")
     ap.add_argument("--faults", default=",".join(SIZES), help="faults to inject (comma-separated)")
     ap.add_argument("--modes", default="model,calibrate", help="calibrations: model (default), calibrate")
     ap.add_argument("--bundle", default=None, help="ARR bundle JSON (default: derive)")
@@ -72,7 +73,7 @@ def main(argv=None) -> int:
                 found.append(f + ("" if not hit else "+" if list(rep.diagnosis.diagnosis) == [f] else "?"))
             alarms = 0
             for seed in range(a.seeds):
-                sim = simulate(model, seed=100 + seed, t_end=length, snr_db=a.snr_db)
+                sim = simulate(model, seed=a.first_seed + seed, t_end=length, snr_db=a.snr_db)
                 rep = diagnose(gen, record(sim), cal, model=model)
                 runs += 1
                 alarms += any(x.alarm for x in rep.alarms.values())
