@@ -7,7 +7,9 @@ Tests read model files from ``systems/`` only (no inline copies, no other folder
 from __future__ import annotations
 
 import functools
+import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import sympy as sp
@@ -37,6 +39,25 @@ ALL_SYSTEMS = tuple(bundled())
 def load_system(name: str):
     """A bundled model (cached: models are immutable)."""
     return load(name)
+
+
+def load_bench_or_bundled(name: str):
+    """``bench/models/NAME.yaml`` when it exists, else the bundled system NAME."""
+    from rpinn.elimination.model import load_model
+
+    path = ROOT / "bench" / "models" / f"{name}.yaml"
+    return load_model(path) if path.exists() else load_system(name)
+
+
+def da_oracle_module():
+    """``bench/da_oracle.py`` as a module (DifferentialAlgebra as a test oracle; one copy per run)."""
+    name = "rpinn_bench_da_oracle"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, ROOT / "bench" / "da_oracle.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
 
 
 def ast_to_sympy(node) -> sp.Expr:

@@ -8,33 +8,22 @@ ours, up to a constant factor. Skipped when the package is not installed.
 """
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pytest
+from helpers import da_oracle_module, load_bench_or_bundled, load_system
 
 from rpinn.elimination.canonical import same_up_to_factor
 from rpinn.elimination.methods.base import EliminationProblem
 from rpinn.elimination.methods.ritt import Ritt
-from rpinn.elimination.model import load_model
-from rpinn.systems import load
 
 pytest.importorskip("DifferentialAlgebra")
 
-ROOT = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("rpinn_bench_da_oracle", ROOT / "bench" / "da_oracle.py")
-da_oracle = importlib.util.module_from_spec(_spec)
-sys.modules.setdefault("rpinn_bench_da_oracle", da_oracle)
-_spec.loader.exec_module(da_oracle)
+da_oracle = da_oracle_module()
 
 CASES = ["friction", "friction_linear", "two_compartment", "lotka_volterra", "seir", "fitzhugh_nagumo",
          "goodwin", "hiv"]
 
 
-def _model(name):
-    path = ROOT / "bench" / "models" / f"{name}.yaml"
-    return load_model(path) if path.exists() else load(name)
+_model = load_bench_or_bundled
 
 
 @pytest.mark.parametrize("name", CASES)
@@ -49,7 +38,7 @@ def test_io_equations_agree_up_to_a_constant_factor(name):
 
 
 def test_per_mso_agrees_too():
-    m = load("friction")
+    m = load_system("friction")
     eqs = ("e1", "e2", "e4", "e6", "y1", "y2")
     (ours,) = Ritt().eliminate(EliminationProblem(m, "MSO", eqs))
     theirs = da_oracle.io_equations(m, equations=eqs, timeout=60)

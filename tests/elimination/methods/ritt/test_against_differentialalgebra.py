@@ -28,13 +28,12 @@ a test dependency, never a runtime one).
 """
 from __future__ import annotations
 
-import importlib.util
 import multiprocessing as mp
-import sys
 from pathlib import Path
 
 import pytest
 import sympy as sp
+from helpers import da_oracle_module
 
 pytest.importorskip("DifferentialAlgebra")
 
@@ -51,10 +50,7 @@ from rpinn.elimination.structural import msos_of  # noqa: E402
 from rpinn.systems import bundled, load  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[4]
-_spec = importlib.util.spec_from_file_location("rpinn_bench_da_oracle", ROOT / "bench" / "da_oracle.py")
-da_oracle = importlib.util.module_from_spec(_spec)
-sys.modules.setdefault("rpinn_bench_da_oracle", da_oracle)
-_spec.loader.exec_module(da_oracle)
+da_oracle = da_oracle_module()
 
 #: seconds DifferentialAlgebra gets per problem (a forked child, killed then): the per-case cap
 DA_CAP = 2.0
