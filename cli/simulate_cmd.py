@@ -6,7 +6,6 @@ that lists them.
 """
 from __future__ import annotations
 
-import re
 import sys
 
 import click
@@ -23,6 +22,8 @@ def fault_descriptions(model) -> list[tuple[str, str]]:
     the equation's terms, named by its simplest term, or that of the sensor's output."""
     import sympy as sp
 
+    from rpinn.elimination.jets import text_of
+
     by_name = {e.name: e for e in model.equations}
     rows = []
     for fault, target in sorted(model.faults.items()):
@@ -32,18 +33,10 @@ def fault_descriptions(model) -> list[tuple[str, str]]:
             continue
         terms = [t for t in (*sp.Add.make_args(eq.lhs), *sp.Add.make_args(eq.rhs)) if t.free_symbols]
         simplest = min(terms, key=lambda t: ("'" in str(t), sp.count_ops(t), len(str(t)), str(t)), default=None)
-        unit = f"that of {_plain(simplest)} (as every term of {eq.name})" if simplest is not None else \
+        unit = f"that of {text_of(simplest).lstrip('-')} (as every term of {eq.name})" if simplest is not None else \
             f"that of the terms of {eq.name}"
         rows.append((fault, f"in {eq.name}: {eq.text} + {fault}; unit: {unit}"))
     return rows
-
-
-def _plain(term) -> str:
-    """A term as the model writes it: ``der(x)`` for the jet ``x'``, a leading minus sign dropped (it does
-    not change the unit)."""
-    text = re.sub(r"([A-Za-z_]\w*)('+)", lambda m: f"der({m[1]})" if len(m[2]) == 1 else f"der({m[1]}, {len(m[2])})",
-                  str(term))
-    return text[1:] if text.startswith("-") else text
 
 
 def _system_in(command: click.Command, args: list[str]) -> str | None:

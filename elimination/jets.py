@@ -50,6 +50,16 @@ def split(symbol: sp.Symbol) -> tuple[str, int]:
     return m.group("name"), len(m.group("ticks"))
 
 
+def text_of(expr: sp.Expr) -> str:
+    """``expr`` in the model-file syntax (jets as ``der(x)``, ``der(x, k)``)."""
+    repl = {}
+    for s in expr.free_symbols:
+        name, k = split(s)
+        if k:
+            repl[s] = sp.Symbol(f"der({name})" if k == 1 else f"der({name}, {k})")
+    return re.sub(r"\bAbs\(", "abs(", sp.sstr(expr.xreplace(repl), order="lex"))
+
+
 def jets_in(expr: sp.Expr, signals: frozenset[str] | set[str]) -> dict[str, int]:
     """Highest order of each time-varying variable (from ``signals``) in ``expr``."""
     orders: dict[str, int] = {}

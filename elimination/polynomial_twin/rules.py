@@ -22,13 +22,12 @@ equation by equation and each non-constant one is recorded as a non-zero conditi
 """
 from __future__ import annotations
 
-import re
 
 import sympy as sp
 
 from ..arr import ModelError
 from ..expressions import Scope, clear_denominators, parse_expression
-from ..jets import constant, jet, split, total_derivative
+from ..jets import constant, jet, split, text_of, total_derivative
 
 _OPS = (">=", "<=", ">", "<")
 _FUNCS = (sp.exp, sp.log, sp.sin, sp.cos, sp.tan, sp.tanh, sp.Abs, sp.sign)
@@ -43,16 +42,6 @@ def is_polynomial(expr: sp.Expr) -> bool:
 
 def names_of(expr: sp.Expr) -> set[str]:
     return {split(s)[0] for s in expr.free_symbols}
-
-
-def text_of(expr: sp.Expr) -> str:
-    """``expr`` in the model-file syntax (jets as ``der(x)``, ``der(x, k)``)."""
-    repl = {}
-    for s in expr.free_symbols:
-        name, k = split(s)
-        if k:
-            repl[s] = sp.Symbol(f"der({name})" if k == 1 else f"der({name}, {k})")
-    return re.sub(r"\bAbs\(", "abs(", sp.sstr(expr.xreplace(repl), order="lex"))
 
 
 class TwinPass:
