@@ -100,6 +100,61 @@ def outcome(rep, fault: str, classes: dict[str, frozenset]) -> str:
     return "=" if len(classes[fault]) > 1 and diag == classes[fault] else "?"
 
 
+def explain(name: str, cname: str, snr_db: float, seed: int = 2) -> None:
+    """Per fault and ARR: what the fault does to the normalised residual on the record, against its threshold.
+
+    The fault's effect is ``dz = z(faulty) - z(fault-free)`` on the same seed (same inputs and noise): the
+    fault size times the ARR's sensitivity to it, divided by the residual's noise level, evaluated on the
+    record (valid samples after the fault time). In noise standard deviations: ``med|dz|`` (what a persistent
+    fault holds), ``q90|dz|``; the ARR's threshold, the floor MIN_THRESHOLD, and the fault-free statistic's
+    0.999-quantile on this record (what the threshold must clear). ``limited by`` says which: ``physics``
+    when ``q90|dz|`` is below the floor (no threshold a noise-level test may use sees it sample by sample),
+    ``threshold`` when it clears the floor but not the threshold (a default: the threshold is inflated).
+    """
+    from rpinn.elimination.fdi.thresholds import MIN_THRESHOLD
+
+    model = load(name)
+    bundle = model.derive()
+    gen = ResidualGenerator(bundle)
+    sig = FaultSignature.from_bundle(bundle, gen.names)
+    sizes = fault_sizes(model)
+    lf, df = CONFIGS[cname]
+    t_end, dt = float(model.simulation["t_end"]) * lf, float(model.simulation["dt"]) * df
+    kw = dict(t_end=t_end, dt=dt, snr_db=snr_db)
+    nom = diagnose(gen, record(simulate(model, seed=seed, **kw)), None, model=model)
+    print(f"\n{name} {cname}: ARR thresholds "
+          + ", ".join(f"{k}={a.threshold:.3g}" for k, a in nom.alarms.items()) + f" (floor {MIN_THRESHOLD:g})")
+    print(f"  {'fault':<9} {'size':>8} {'ARR':<6} {'sens':>4} {'med|dz|':>9} {'q90|dz|':>9} {'max|dz|':>9} "
+          f"{'thr':>8} {'q999 nom':>9} {'alarm':>5}  limited by")
+    for fault in sorted(sizes):
+        size = sizes[fault]
+        rep = None
+        for sgn in (1.0, -1.0):
+            try:
+                sim = simulate(model, seed=seed, faults=[FaultInjection(fault, sgn * size, t_end / 2)], **kw)
+            except SimulationError:
+                continue
+            rep = diagnose(gen, record(sim), None, model=model)
+            break
+        if rep is None:
+            print(f"  {fault:<9} not simulable")
+            continue
+        for arr in gen.names:
+            z0, z1 = nom.residuals.statistic(arr), rep.residuals.statistic(arr)
+            ok = nom.residuals.valid[arr] & rep.residuals.valid[arr] & (rep.residuals.t > t_end / 2)
+            okn = nom.residuals.valid[arr]
+            dz = np.abs(z1 - z0)[ok]
+            thr = rep.alarms[arr].threshold
+            q999 = float(np.quantile(np.abs(z0[okn]), 0.999))
+            med, q90, mx = (float(np.median(dz)), float(np.quantile(dz, 0.9)), float(np.max(dz))) if len(dz) else (0, 0, 0)
+            sens = arr in sig.sensitive[fault]
+            why = ("-" if not sens else "detected" if rep.alarms[arr].alarm else
+                   "physics" if q90 < MIN_THRESHOLD else "threshold")
+            print(f"  {fault:<9} {sgn * size:>8.3g} {arr:<6} {'X' if sens else '.':>4} {med:>9.3g} {q90:>9.3g} "
+                  f"{mx:>9.3g} {thr:>8.3g} {q999:>9.3g} {'YES' if rep.alarms[arr].alarm else 'no':>5}  {why}")
+        print(f"  {'':<9} diagnosis: {', '.join(rep.diagnosis.diagnosis) or 'none'}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--models", default=None, help="comma-separated (default: every bundled model with faults)")
@@ -108,7 +163,15 @@ def main(argv=None) -> int:
     ap.add_argument("--modes", default="model,calibrate", help="calibrations: model (default), calibrate")
     ap.add_argument("--no-sweep", action="store_true", help="skip the halving sweep of the fault sizes")
     ap.add_argument("--snr-db", type=float, default=50.0)
+    ap.add_argument("--explain", action="store_true",
+                    help="per fault and ARR: the fault's effect on the normalised residual vs the threshold "
+                    "(default calibration, seed 2; no sweep, no fault-free seeds)")
     a = ap.parse_args(argv)
+    if a.explain:
+        for name in (a.models.split(",") if a.models else models_with_faults()):
+            for cname in [c for c in a.configs.split(",") if c]:
+                explain(name, cname, a.snr_db)
+        return 0
     names = a.models.split(",") if a.models else models_with_faults()
     modes = [m for m in a.modes.split(",") if m]
     print(f"FDI defaults on the zoo, {a.snr_db:g} dB, single faults at mid-record "

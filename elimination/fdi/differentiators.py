@@ -168,6 +168,9 @@ class SavitzkyGolay(Differentiator):
         self.window = None if window is None else _odd_window(window, self.degree or 2)
         #: highest derivative order of the ARRs this estimator serves (sets the default window's cap)
         self.order = None if order is None else int(order)
+        #: True when ``window`` was chosen from the data (``for_record``), not given: ``report.diagnose``
+        #: may then shorten it where the nominal statistic shows smoothing bias (``report.BIAS_MEDIAN``)
+        self.auto = False
 
     def for_orders(self, orders):
         """The estimator of the ARRs needing ``orders``: with the default degree, the lowest-noise degree
@@ -192,8 +195,10 @@ class SavitzkyGolay(Differentiator):
         """This estimator with the window chosen for this record (:func:`kernels.default_window`)."""
         if self.window is not None or self.degree is None:
             return self
-        return SavitzkyGolay(self.effective_window(len(t), None, np.asarray(t, dtype=float), jump_times),
-                             self.degree, order=self.order)
+        out = SavitzkyGolay(self.effective_window(len(t), None, np.asarray(t, dtype=float), jump_times),
+                            self.degree, order=self.order)
+        out.auto = True
+        return out
 
     def check_orders(self, orders: Mapping[str, int]) -> None:
         worst = max(orders.values(), default=0)

@@ -9,8 +9,9 @@ were obtained (which fault-free data) and where the residuals were masked.
 """
 from __future__ import annotations
 
+import copy
 import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
@@ -32,6 +33,8 @@ class FdiReport:
     residuals: Residuals
     parameters: dict[str, float]
     checked_after: float | None = None
+    #: windows shortened by :func:`bias_checked`, one line each
+    notes: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: ``{"arrs": {NAME: {"alarm", "first_alarm", "threshold", …}}, "diagnosis": [...], …}``."""
@@ -47,7 +50,8 @@ class FdiReport:
                             "checked_after": self.checked_after, "warnings": list(self.calibration.warnings)},
             "noise": {"sigma": dict(self.residuals.noise or {}), "floored": list(self.residuals.noise_floored)},
             "masking": {"jump_source": self.residuals.jump_source, "jump_times": self.residuals.jump_times},
-            "differentiator": self.residuals.differentiator,
+            "differentiator": {**self.residuals.differentiator,
+                               **({"notes": list(self.notes)} if self.notes else {})},
             "parameters": dict(self.parameters),
         }
 
@@ -62,6 +66,8 @@ class FdiReport:
                          "taken as 1e-6 x the signal's peak (noise-free data; any inconsistency alarms)")
         d = self.residuals.differentiator
         lines.append("derivatives: " + ", ".join(f"{k}={v}" for k, v in d.items()))
+        for note in self.notes:
+            lines.append(f"  {note}")
         jt = ", ".join(f"{x:g}" for x in self.residuals.jump_times) or "none"
         lines.append(f"masked near input jumps ({self.residuals.jump_source}): {jt}")
         w = max(len(n) for n in self.alarms)
@@ -112,6 +118,85 @@ MODEL_SEEDS = tuple(range(1001, 1009))
 MODEL_MIN_RECORDS = 2
 MODEL_MIN_JUMPS = 40
 MODEL_MAX_SAMPLES = 200_000
+
+
+#: A nominal statistic whose median |z| exceeds this (pure noise: 0.674, the median of |N(0, 1)|) is
+#: dominated by the smoothing bias at most samples, not by the noise: the window is longer than the
+#: signals' time scale allows, every threshold calibrated on it is inflated by that bias, and
+#: :func:`diagnose` halves a data-chosen window (at most BIAS_HALVINGS times, never below the
+#: degree's smallest window) until the median falls below it.
+BIAS_MEDIAN = 2.0
+BIAS_HALVINGS = 3
+
+
+def bias_checked(generator: ResidualGenerator, nominal: Any
+                 ) -> tuple[ResidualGenerator, list[str], Residuals | None]:
+    """``generator`` with each data-chosen Savitzky-Golay window halved while the fault-free record
+    ``nominal`` has a median ``|r / sigma_r|`` above :data:`BIAS_MEDIAN` for any ARR of its group, a
+    note per change for the report, and ``nominal``'s residuals under the returned generator (None when
+    not evaluated with it). Windows given by the caller, unnormalised residuals and other
+    differentiators are left as they are."""
+    from .differentiators import SavitzkyGolay
+
+    notes: list[str] = []
+    res = None
+    for attempt in range(BIAS_HALVINGS + 1):
+        if not generator.normalise or not any(getattr(d, "auto", False) for d, _n, _o in generator.groups):
+            break
+        res = generator.evaluate(nominal)
+        if not res.normalised or attempt == BIAS_HALVINGS:   # the last halving's residuals, kept
+            break
+        groups, changed = [], False
+        for d, names, orders in generator.groups:
+            if not getattr(d, "auto", False):
+                groups.append((d, names, orders))
+                continue
+            med = {n: float(np.median(np.abs(res.statistic(n)[res.valid[n]]))) if np.any(res.valid[n]) else 0.0
+                   for n in names}
+            worst = max(med, key=lambda n: med[n])
+            deg = d.effective_degree(orders)
+            low = deg + 3 + deg % 2
+            w = int(d.window)
+            half = max(low, (w // 2) | 1)
+            if med[worst] > BIAS_MEDIAN and half < w:
+                new = SavitzkyGolay(half, d.degree, order=d.order)
+                new.auto = True
+                groups.append((new, names, orders))
+                changed = True
+                notes.append(f"window {w} -> {half} for {', '.join(names)}: on the fault-free calibration data the "
+                             f"median |r / sigma_r| of {worst} was {med[worst]:.3g} (noise alone: 0.674), the "
+                             f"smoothing bias dominates (above {BIAS_MEDIAN:g})")
+            else:
+                groups.append((d, names, orders))
+        if not changed:
+            break
+        generator = copy.copy(generator)
+        generator.groups = groups
+        res = None
+    return generator, notes, res
+
+
+def _first_model_record(generator: ResidualGenerator, model: Any, record: Any) -> dict[str, Any] | None:
+    """The first nominal record :func:`calibrate_from_model` would simulate (None: it cannot)."""
+    from . import kernels as K
+
+    t, cols, _, _ = generator.read(record)
+    if len(t) < 3 or not K.is_uniform(t, 1e-3):
+        return None
+    dt = float((t[-1] - t[0]) / (len(t) - 1))
+    n = min(len(t), MODEL_MAX_SAMPLES)
+    sigma = {x: K.noise_level(cols[x], t)[0] for x in generator.orders}
+    seed = MODEL_SEEDS[0]
+    try:
+        sim = model.simulate(seed=seed, t_end=n * dt, dt=dt, snr_db=float("inf"), parameters=dict(generator.parameters))
+    except Exception:  # calibrate_from_model says why
+        return None
+    rng = np.random.default_rng(seed)
+    signals = {**sim.inputs, **sim.outputs}
+    noisy = {x: np.asarray(signals[x], dtype=float) + sigma.get(x, 0.0) * rng.standard_normal(len(sim.t))
+             for x in signals}
+    jumps = sorted(float(j) for times in getattr(sim, "jump_times", {}).values() for j in times)
+    return {"t": sim.t, "signals": noisy, "jump_times": jumps}
 
 
 def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, *, quantile: float = QUANTILE,
@@ -259,6 +344,17 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
     res = generator.evaluate(record, jump_times=jump_times)
     # calibration records are evaluated with this record's windows: the same smoothing, the same statistic
     same = generator.for_record(res.t, res.jump_times)
+    notes: list[str] = []
+    probed = None
+    if not isinstance(calibration, (Calibration, numbers.Real)):
+        # a window chosen from the data is shortened where the fault-free data show smoothing bias
+        # (never with ready thresholds: they were made with the windows they were made with)
+        probe = calibration if calibration is not None else (
+            _first_model_record(same, model, record) if model is not None else None)
+        if probe is not None:
+            same, notes, probed = bias_checked(same, probe)
+            if notes:
+                res = same.evaluate(record, jump_times=jump_times)
     given = {k: v for k, v in (("quantile", quantile), ("margin", margin), ("persistence", persistence))
              if v is not None}
     rule = _rule(quantile, margin, persistence)
@@ -276,7 +372,7 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
         after = until if after is None else after
     else:
         where = getattr(calibration, "path", None)
-        nominal = same.evaluate(calibration)
+        nominal = probed if probed is not None else same.evaluate(calibration)
         cal = calibrate(nominal, source=source or f"fault-free record {where or '(in memory)'}", **rule)
         cal.warnings.extend(_noise_mismatch(nominal, res))
         if model is not None:
@@ -285,7 +381,7 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
     sig = FaultSignature.from_bundle(generator.bundle, generator.names)
     diag = isolate({k: v.alarm for k, v in alarms.items()}, sig)
     return FdiReport(alarms=alarms, diagnosis=diag, calibration=cal, signature=sig, residuals=res,
-                     parameters=dict(generator.parameters), checked_after=after)
+                     parameters=dict(generator.parameters), checked_after=after, notes=notes)
 
 
 def _with_model(cal: Calibration, generator: ResidualGenerator, model: Any, record: Any,

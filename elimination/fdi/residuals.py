@@ -156,6 +156,13 @@ class ResidualGenerator:
         ``σ_r`` is floored at a quarter of its median over the record (where the
         linearisation predicts almost no noise). Needs a differentiator that
         knows its noise covariance (savgol); ignored otherwise.
+    output_steps : bool
+        Also mask around steps detected (:func:`rpinn.elimination.arr.detect_jumps`) in the outputs
+        that the model lets jump: continuity 0 in the bundle's ``model.continuity`` (an output of a
+        variable no equation keeps continuous, e.g. ``three_tank``'s sensor ``y3`` of the unmeasured
+        staircase inflow ``q0``, or ``dc_motor``'s torque sensor of the stepping load). Such a step
+        breaks every local fit across it like an input jump does. A step in an output the model keeps
+        continuous is not masked: it is a fault. The report's jump source says where steps were found.
 
     Raises
     ------
@@ -165,7 +172,7 @@ class ResidualGenerator:
 
     def __init__(self, bundle: ArrBundle, parameters: Mapping[str, float] | None = None, *,
                  arrs: Sequence[str] | None = None, differentiator: str | Differentiator | None = None,
-                 block: int = BLOCK, normalise: bool = True):
+                 block: int = BLOCK, normalise: bool = True, output_steps: bool = True):
         self.bundle = bundle
         names = [a.name for a in bundle.arrs]
         if not names:
@@ -204,6 +211,11 @@ class ResidualGenerator:
             groups.setdefault(key, (d, []))[1].append(a.name)
         self.groups = [(d, names_, _orders(self.compiled[n] for n in names_)) for d, names_ in groups.values()]
         self.inputs = [s for s in bundle.signal_names("input")]
+        #: outputs the model lets jump (continuity 0 in the bundle's model section: they measure a
+        #: variable that no equation keeps continuous): their steps are masked like input jumps
+        cont = (bundle.model or {}).get("continuity", {}) or {}
+        self.measured = sorted(x for x in self.orders if x not in self.inputs and cont.get(x) == 0)
+        self.output_steps = bool(output_steps)
 
     def for_record(self, t: Any, jump_times: Iterable[float]) -> "ResidualGenerator":
         """A copy with every record-dependent estimator setting (the default window) fixed for the record
@@ -278,7 +290,8 @@ class ResidualGenerator:
         which ``t`` and ``jump_times`` are reserved.
 
         ``jump_times`` overrides the data's jump times; when neither is known
-        the input columns are scanned for steps (:func:`rpinn.elimination.arr.detect_jumps`).
+        the input columns are scanned for steps (:func:`rpinn.elimination.arr.detect_jumps`). Steps detected
+        in the outputs are added to either (``output_steps``).
         """
         t, cols, data_jumps, path = self._read(data)
         if jump_times is not None:
@@ -290,6 +303,12 @@ class ResidualGenerator:
             jumps, source = found, f"detected in {', '.join(self.inputs)}"
         else:
             jumps, source = [], "none"
+        if self.output_steps:
+            steps = {y: detect_jumps(t, cols[y]) for y in self.measured}
+            found = sorted({j for v in steps.values() for j in v} - set(jumps))
+            if found:
+                jumps = sorted(set(jumps) | set(found))
+                source += f"; steps detected in {', '.join(y for y in self.measured if steps[y])}"
         values, valid, scale_all, noise = {}, {}, {}, None
         floored: list[str] = []
         groups = [(d.for_record(t, jumps), names, orders) for d, names, orders in self.groups]
