@@ -163,22 +163,30 @@ class Derivation(EliminationMethod):
 
         Preference: a pivot linear in the unknown with a leading coefficient free
         of jets (plain substitution, no spurious factor); then any linear pivot;
-        only then a non-linear one (lowest degree). Ties: the causal order of
-        the matching, then the fewest equations touched, then the shortest pivot.
+        only then a non-linear one (lowest degree). Ties: the smallest cost of
+        the step, ``sum over q of len(p)**deg_x(q) * len(q)**deg_x(p)`` (the
+        products the Sylvester expansions of its resultants form: a step that
+        raises the degree of the others in the unknowns left comes out dear),
+        then the causal order of the matching, then the fewest equations
+        touched, then the shortest pivot. On HIV's MSO3 the cost picks ``x``
+        before ``v`` (both linear in a 7-term pivot): the last resultant has
+        39 904 terms instead of 73 063 (the relation has 7814).
         """
         best, best_key = (todo[0], None), None
         for x in todo:
             occ = [j for j in sorted(alive) if ring.degree(polys[j], x) > 0]
             if not occ:
                 return x, None
+            degs = {j: ring.degree(polys[j], x) for j in occ}
             for j in occ:
-                d = ring.degree(polys[j], x)
+                d = degs[j]
                 if d == 1:
                     lc = ring.coefficient_in(polys[j], x, 1)
                     klass = 0 if free_of(ring, lc, jet_idx) else 1
                 else:
                     klass = 2
-                key = (klass, d, rank.get((j, x.name), len(rank)), len(occ), len(polys[j]), j, x.name)
+                cost = sum(len(polys[j]) ** degs[i] * len(polys[i]) ** d for i in occ if i != j)
+                key = (klass, d, cost, rank.get((j, x.name), len(rank)), len(occ), len(polys[j]), j, x.name)
                 if best_key is None or key < best_key:
                     best, best_key = (x, j), key
         return best
