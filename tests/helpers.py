@@ -31,7 +31,8 @@ equations:
   e1: der(x) = -a*x + u
 """
 GOLDEN = ROOT / "tests" / "golden"
-ALL_METHODS = tuple(sorted(REGISTRY))
+#: the methods with golden files (``interpolation``, opt-in, is tested against its engine instead)
+ALL_METHODS = tuple(m for m in sorted(REGISTRY) if m != "interpolation")
 ALL_SYSTEMS = tuple(bundled())
 
 

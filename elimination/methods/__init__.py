@@ -1,7 +1,8 @@
 """Elimination methods: one abstract base, one registry (``REGISTRY``).
 
-Importing this package registers every method: ``derivation``, ``groebner``
-and ``ritt`` (a folder: :mod:`.ritt`). ``REGISTRY`` (from :mod:`.base`) feeds
+Importing this package registers every method: ``derivation``, ``groebner``,
+``ritt`` (a folder: :mod:`.ritt`) and ``interpolation`` (an engine at specialised
+parameter points + sparse interpolation, :mod:`.interpolation`). ``REGISTRY`` (from :mod:`.base`) feeds
 the CLI's ``--method`` choices and the tests' parametrisation. ``Budget`` and
 ``Clock`` are re-exported from :mod:`rpinn.elimination.budget`.
 """
@@ -12,6 +13,8 @@ from .base import REGISTRY, EliminationMethod, EliminationProblem, NoOptions, re
 from .derivation import Derivation, DerivationOptions
 from .groebner import Groebner, GroebnerOptions
 from .ritt import Ritt, RittOptions
+from .interpolation import Interpolation, InterpolationOptions
 
 __all__ = ["REGISTRY", "Budget", "Clock", "EliminationMethod", "EliminationProblem", "NoOptions", "register",
-           "Derivation", "DerivationOptions", "Groebner", "GroebnerOptions", "Ritt", "RittOptions"]
+           "Derivation", "DerivationOptions", "Groebner", "GroebnerOptions", "Ritt", "RittOptions",
+           "Interpolation", "InterpolationOptions"]

@@ -76,6 +76,10 @@ AUTO = "auto"
 PREFERENCE = ("groebner", "ritt", "derivation")
 #: budget weights of the attempts, first to last (the last weight repeats)
 WEIGHTS = (2, 1)
+#: registered methods the default portfolio leaves out (``--method NAME`` or ``Portfolio(methods=...)`` runs them):
+#: ``interpolation`` repeats an inner method at many specialised points, and is only worth it where that
+#: method fails on the symbolic parameters
+OPT_IN = ("interpolation",)
 #: share of the problem's time budget the cost estimate may take (it prolongs the equations)
 ESTIMATE_SHARE = 0.1
 
@@ -130,14 +134,14 @@ class Portfolio:
     Parameters
     ----------
     methods : sequence of str, optional
-        The methods to try (names of :data:`~.base.REGISTRY`); default: all.
+        The methods to try (names of :data:`~.base.REGISTRY`); default: all but :data:`OPT_IN`.
     """
 
     name = AUTO
     whole_model = True
 
     def __init__(self, methods=None):
-        names = sorted(REGISTRY) if methods is None else list(dict.fromkeys(methods))
+        names = sorted(m for m in REGISTRY if m not in OPT_IN) if methods is None else list(dict.fromkeys(methods))
         bad = [m for m in names if m not in REGISTRY]
         if bad or not names:
             raise EliminationError(f"unknown method {bad[0]!r} in the portfolio" if bad else "an empty portfolio",

@@ -12,8 +12,12 @@ from rpinn.elimination.budget import Budget, Clock
 from rpinn.elimination.derive import derive
 from rpinn.elimination.methods import REGISTRY, Derivation, Groebner, Ritt
 from rpinn.elimination.methods.base import EliminationProblem, method_named
-from rpinn.elimination.methods.portfolio import Features, Portfolio, estimate, features, shares
+from rpinn.elimination.methods.portfolio import OPT_IN, Features, Portfolio, estimate, features, shares
 from rpinn.elimination.structural import msos_of
+
+
+#: the default portfolio's methods (``interpolation`` is opt-in)
+METHODS = tuple(m for m in sorted(REGISTRY) if m not in OPT_IN)
 
 
 def problem(system, name):
@@ -26,8 +30,8 @@ def test_auto_is_the_default_and_gives_the_single_methods_arrs():
     model = load_system("dc_motor")
     auto = derive(model)
     assert auto.method == "auto" and auto.provenance["method"] == "auto"
-    assert auto.provenance["options"]["methods"] == sorted(REGISTRY)
-    for name in sorted(REGISTRY):
+    assert auto.provenance["options"]["methods"] == list(METHODS)
+    for name in METHODS:
         assert [a.expr for a in derive(model, name).arrs] == [a.expr for a in auto.arrs]
     assert all(a.method in REGISTRY and a.attempts == [] for a in auto.arrs)
     d = json.loads(auto.to_json())
@@ -74,8 +78,8 @@ def test_an_mso_no_method_solves_is_one_failure_naming_every_attempt(monkeypatch
     assert [a.mso for a in b.arrs] == ["MSO2", "MSO3"]
     [f] = b.failures
     assert (f["mso"], f["method"]) == ("MSO1", "auto")
-    assert sorted(t["method"] for t in f["attempts"]) == sorted(REGISTRY)
-    for name in REGISTRY:
+    assert sorted(t["method"] for t in f["attempts"]) == list(METHODS)
+    for name in METHODS:
         assert f"{name} refuses MSO1" in f["error"]
     with pytest.raises(EliminationError, match="no method of the portfolio succeeded") as info:
         derive(model, mso="MSO1")
@@ -114,7 +118,7 @@ def test_the_order_is_read_from_the_prolonged_system():
     f = features(problem("friction", "MSO2"), Clock(Budget(), "t"))
     assert sorted(f.degrees, reverse=True)[:3] == [2, 2, 2]
     costs = dict((m.name, c) for m, c in Portfolio().order(problem("friction", "MSO2")))
-    assert costs == {m: estimate(m, f) for m in REGISTRY}
+    assert costs == {m: estimate(m, f) for m in METHODS}
 
 
 def test_budget_shares():
@@ -124,7 +128,7 @@ def test_budget_shares():
 
 def test_auto_and_unknown_names():
     assert isinstance(method_named("auto"), Portfolio) and isinstance(method_named(None), Portfolio)
-    with pytest.raises(EliminationError, match="use one of auto, derivation, groebner, ritt"):
+    with pytest.raises(EliminationError, match="use one of auto, derivation, groebner, interpolation, ritt"):
         method_named("magic")
     with pytest.raises(EliminationError, match="unknown method 'magic' in the portfolio"):
         Portfolio(["groebner", "magic"])

@@ -20,7 +20,9 @@ from rpinn.elimination.structural import msos_of
 from rpinn.systems import load
 
 SYSTEMS = ("friction", "friction_linear", "two_compartment", "dc_motor", "three_tank")
-METHODS = sorted(REGISTRY)
+# interpolation repeats its engine at dozens of parameter points (seconds per MSO of friction): its
+# contract (same relation as its engine) is tested in test_interpolation.py
+METHODS = sorted(m for m in REGISTRY if m != "interpolation")
 
 
 @functools.lru_cache(maxsize=None)

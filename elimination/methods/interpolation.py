@@ -1,0 +1,497 @@
+"""Specialise – eliminate – interpolate: relations with symbolic parameters from numeric ones.
+
+With symbolic parameters the coefficients of an eliminant swell (SIWR, Pharm:
+no method finishes in 60 s), while the *same* elimination with the parameters
+replaced by integers is cheap. This method runs an existing method (the
+``engine``: ``derivation`` by default) on the model specialised at integer
+parameter points and recovers the coefficients, as polynomials in the
+parameters, by interpolation.
+
+Algorithm
+---------
+Write the relation as ``R = Σ_m c_m(θ) m`` over the monomials ``m`` of the
+signal jets (its *support*). It is unique up to a factor in ``Q(θ)``; the
+engine returns, at an integer point ``θ0``, ``λ(θ0) R(θ0)`` for some unknown
+``λ(θ0)``.
+
+1. **Support.** The support ``S`` is read from the engine's relation at one
+   random point and must be the same at a second one (and at every later
+   point: a different support stops the method with a clear error).
+2. **Normalisation.** Along each coordinate line (``θ_i = t``, the other
+   parameters at a random anchor) the values are normalised by the
+   coefficient of one monomial ``m0`` of ``S``; a random linear combination
+   ``t^e Σ r_m c_m / c_m0`` is a polynomial in ``t`` (tested by interpolating
+   all points but two and predicting those two, more points added until it
+   holds) exactly when ``c_m0`` is ``t^e`` times a factor free of ``t``. The
+   first ``m0`` (in the support's order) for which this holds on every line,
+   with exponents ``e_i``, gives the normalisation
+   ``g_m(θ) = c_m(θ) / c_m0(θ) · Π θ_i^e_i``: polynomials in ``θ`` when
+   ``c_m0`` is a monomial in the parameters (the case of io-equations whose
+   leading coefficient is a monomial; otherwise the method says so and stops).
+   A problem without parameters has nothing to interpolate: the engine's
+   relation is returned as it is (one engine call).
+   The degree of the polynomial along line ``i`` is the degree bound ``d_i``.
+3. **Sparse interpolation** (Zippel 1979), one variable at a time, modulo
+   word-size primes: the polynomial in the first variable is dense
+   (``d_1 + 1`` points of its line); when variable ``k`` is added, the
+   skeleton ``U`` (the monomials in the earlier variables found so far, all
+   coefficients together) is kept, and for each of ``d_k + 1`` values of
+   ``θ_k`` the coefficients of ``U`` are solved from ``|U|`` random points of
+   the earlier variables (one ``|U| × |U|`` system, all coefficients as
+   right-hand sides, on FLINT's ``nmod_mat``), then interpolated densely in
+   ``θ_k``. A term is missed only when its coefficient vanishes at the random
+   anchor (probability ``≤ deg / range``): the check below catches it.
+4. **Integers.** The same (cached) evaluations are reduced modulo several
+   62-bit primes; the coefficients are combined by the Chinese remainder
+   theorem and recovered as rationals by rational reconstruction (Wang 1981),
+   then cleared to a primitive integer polynomial.
+5. **Exact check** (a probabilistic algorithm never returns an unchecked
+   relation): the interpolated polynomial, evaluated at a fresh parameter
+   point, must be proportional (exactly, over Q) to the engine's relation
+   there, and it must vanish exactly at sampled trajectory points of the
+   symbolic model (:func:`rpinn.elimination.check.vanishes`). On failure more
+   primes are used; if that does not help the method fails with a message
+   saying which check failed.
+
+Every engine call gets the time left of the problem's budget; the number of
+engine calls is bounded by ``max_points`` and the size of the result by the
+term budget.
+
+References
+----------
+.. [1] R. Zippel, "Probabilistic algorithms for sparse polynomials", EUROSAM
+   1979, LNCS 72, 216–226 (variable-by-variable sparse interpolation).
+.. [2] P. S. Wang, "A p-adic algorithm for univariate partial fractions",
+   SYMSAC 1981 (rational reconstruction); J. von zur Gathen, J. Gerhard,
+   *Modern Computer Algebra*, ch. 5 (CRT, rational reconstruction).
+.. [3] A. Cuyt, W. Lee, "Sparse interpolation of multivariate rational
+   functions", Theor. Comput. Sci. 412 (2011) 1445–1456 (the general rational
+   case, not implemented: here the normalisation keeps the coefficients
+   polynomial).
+"""
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, replace
+from fractions import Fraction
+from math import gcd, isqrt, lcm
+
+import flint
+import sympy as sp
+
+from ..arr import EliminationError
+from ..budget import Budget, Clock, budget_exceeded
+from ..canonical import canonical
+from ..jets import constant
+from .base import REGISTRY, EliminationMethod, EliminationProblem, register
+
+__all__ = ["Interpolation", "InterpolationOptions", "PRIMES", "rational_reconstruction"]
+
+
+def _primes(count: int) -> tuple[int, ...]:
+    out, p = [], (1 << 62)
+    while len(out) < count:
+        p = int(sp.prevprime(p))
+        out.append(p)
+    return tuple(out)
+
+
+#: the word-size primes of the modular computations, largest first
+PRIMES = _primes(8)
+#: parameter values are drawn from this range (integers: the engine works over Z)
+LOW, HIGH = 2, 1000
+#: most points on one coordinate line (degree + normalising exponent + 3)
+LINE_POINTS = 80
+
+
+def rational_reconstruction(a: int, m: int) -> Fraction | None:
+    """The fraction ``n/d ≡ a (mod m)`` with ``|n|, d < sqrt(m/2)``, or None (half extended Euclid)."""
+    bound = isqrt(m // 2)
+    r0, r1, s0, s1 = m, a % m, 0, 1
+    while r1 > bound:
+        q = r0 // r1
+        r0, r1, s0, s1 = r1, r0 - q * r1, s1, s0 - q * s1
+    if s1 == 0 or abs(s1) > bound or gcd(r1, abs(s1)) != 1:
+        return None
+    return Fraction(r1, s1)
+
+
+def _crt(residues: list[int], primes: tuple[int, ...]) -> tuple[int, int]:
+    x, m = 0, 1
+    for r, p in zip(residues, primes):
+        t = ((r - x) * pow(m, -1, p)) % p
+        x, m = x + m * t, m * p
+    return x, m
+
+
+def _vandermonde_inverse(nodes: list[int], p: int) -> flint.nmod_mat:
+    n = len(nodes)
+    V = flint.nmod_mat(n, n, [pow(t, k, p) for t in nodes for k in range(n)], p)
+    return V.inv()
+
+
+def _poly_test(ts: list[int], hs: list[int], p: int) -> int | None:
+    """Degree of the polynomial through all but the last two points when it also fits those two, else None."""
+    n = len(ts) - 2
+    coef = list(hs[:n])  # Newton divided differences
+    for j in range(1, n):
+        for i in range(n - 1, j - 1, -1):
+            coef[i] = (coef[i] - coef[i - 1]) * pow(ts[i] - ts[i - j], -1, p) % p
+    for t in ts[n:]:
+        v = 0
+        for i in range(n - 1, -1, -1):
+            v = (v * (t - ts[i]) + coef[i]) % p
+        if v != hs[ts.index(t)] % p:
+            return None
+    # degree of the Newton form: the highest non-zero divided difference
+    deg = max((i for i, c in enumerate(coef) if c), default=0)
+    return deg
+
+
+@dataclass(frozen=True)
+class InterpolationOptions:
+    """Options of :class:`Interpolation`.
+
+    Parameters
+    ----------
+    engine : str
+        The registered method run at each specialised point (``derivation``,
+        ``groebner``, ``ritt``).
+    seed : int
+        Seed of the random parameter points.
+    max_points : int
+        Most engine calls (specialised eliminations) per problem.
+    primes : int
+        Word-size primes used at first (more are added, up to 8, when the check fails).
+    """
+
+    engine: str = "derivation"
+    seed: int = 0
+    max_points: int = 4000
+    primes: int = 2
+
+    def __post_init__(self):
+        if self.engine == "interpolation" or self.engine not in REGISTRY:
+            able = sorted(n for n in REGISTRY if n != "interpolation")
+            raise ValueError(f"Interpolation.engine must be one of {', '.join(able)}, got {self.engine!r}")
+        if self.max_points < 4 or not 1 <= self.primes <= len(PRIMES):
+            raise ValueError(f"Interpolation needs max_points >= 4 and 1 <= primes <= {len(PRIMES)}, got "
+                             f"{self.max_points!r}, {self.primes!r}")
+
+
+class _Oracle:
+    """The engine's relation at integer parameter points, as coefficient vectors over one support (cached)."""
+
+    def __init__(self, problem: EliminationProblem, params: list[str], engine: EliminationMethod,
+                 budget: Budget, clock: Clock, max_points: int):
+        self.problem, self.params, self.engine = problem, params, engine
+        self.budget, self.clock, self.max_points = budget, clock, max_points
+        self.cache: dict[tuple[int, ...], list[int]] = {}
+        self.base: list[sp.Symbol] | None = None
+        self.support: list[tuple[int, ...]] | None = None
+
+    def specialised(self, theta: tuple[int, ...]) -> EliminationProblem:
+        model = self.problem.model
+        vals = {constant(p): sp.Integer(v) for p, v in zip(self.params, theta)}
+        eqs = tuple(replace(e, lhs=e.lhs.subs(vals), rhs=e.rhs.subs(vals), residual=sp.expand(e.residual.subs(vals)),
+                            denominator=e.denominator.subs(vals)) for e in model.equations)
+        spec = replace(model, equations=eqs, parameters={k: v for k, v in model.parameters.items()
+                                                         if k not in self.params})
+        return replace(self.problem, model=spec)
+
+    def relation(self, theta: tuple[int, ...]) -> sp.Expr:
+        self.clock.check("a specialised elimination")
+        if len(self.cache) >= self.max_points:
+            raise budget_exceeded(f"more than {self.max_points} specialised eliminations needed",
+                                  where=self.clock.what, fix="raise Interpolation(max_points=...), or try another "
+                                  "--method")
+        left = self.clock.remaining()
+        sub = Budget(seconds=max(left, 0.0), max_order=self.budget.max_order, max_terms=self.budget.max_terms)
+        rels = self.engine.eliminate(self.specialised(theta), sub)
+        return rels[0]
+
+    def __call__(self, theta: tuple[int, ...]) -> list[int]:
+        theta = tuple(int(v) for v in theta)
+        if theta in self.cache:
+            return self.cache[theta]
+        rel = self.relation(theta)
+        if self.base is None:
+            self.base = sorted(rel.free_symbols, key=lambda s: s.name)
+        syms = sorted(rel.free_symbols, key=lambda s: s.name)
+        if syms != self.base:
+            raise self.unstable(theta, f"its symbols {', '.join(map(str, syms))} differ from "
+                                f"{', '.join(map(str, self.base))}")
+        slot = {s: i for i, s in enumerate(self.base)}
+        terms = {}
+        for term, c in sp.expand(rel).as_coefficients_dict().items():
+            e = [0] * len(slot)
+            for s, k in term.as_powers_dict().items():
+                if s != 1:
+                    e[slot[s]] += int(k)
+            terms[tuple(e)] = terms.get(tuple(e), 0) + int(c)
+        if self.support is None:
+            self.support = sorted(terms, reverse=True)
+        if set(terms) != set(self.support):
+            raise self.unstable(theta, f"it has {len(terms)} monomials against {len(self.support)}")
+        vec = [int(terms[m]) for m in self.support]
+        self.cache[theta] = vec
+        return vec
+
+    def unstable(self, theta, what: str) -> EliminationError:
+        point = ", ".join(f"{p}={v}" for p, v in zip(self.params, theta))
+        return EliminationError(f"the relation's support is not the same at every parameter point: at {point} {what}",
+                                where=self.clock.what, fix="the specialised relations are not one generic "
+                                "relation (a parameter point hit a special case); try another seed or --method")
+
+
+@register
+class Interpolation(EliminationMethod):
+    """An engine at specialised integer parameter points + Zippel sparse interpolation of the coefficients."""
+
+    name = "interpolation"
+    whole_model = False
+    Options = InterpolationOptions
+
+    def eliminate(self, problem: EliminationProblem, budget: Budget = Budget()) -> list[sp.Expr]:
+        where = f"{self.name} on {problem.name}"
+        clock = Clock(budget, where)
+        model = problem.model
+        used = set().union(*(model.equation(e).residual.free_symbols for e in problem.equations))
+        params = sorted(p for p in model.parameters if constant(p) in used)
+        engine = REGISTRY[self.engine]()
+        self.points = 0
+        if not params:  # nothing to interpolate: the one "specialisation" is the problem itself
+            self.points = 1
+            return engine.eliminate(problem, budget)
+        oracle = _Oracle(problem, params, engine, budget, clock, self.max_points)
+        rng = random.Random(self.seed)
+        first = tuple(rng.randint(LOW, HIGH) for _ in params)
+        second = tuple(rng.randint(LOW, HIGH) for _ in params)
+        oracle(first)
+        oracle(second)  # the support must be stable (the oracle raises otherwise)
+        failure = ""
+        for count in range(self.primes, len(PRIMES) + 1, 2):
+            primes = PRIMES[:count]
+            per_prime = [_Zippel(oracle, params, p, self.seed, clock).run() for p in primes]
+            poly = _combine(per_prime, primes, where)
+            if poly is None:
+                failure = f"rational reconstruction failed with {count} primes"
+                continue
+            clock.check_size(sum(len(v) for v in poly.values()), "interpolation")
+            expr = _expression(poly, oracle, params)
+            failure = _check(expr, poly, oracle, params, rng, model)
+            if not failure:
+                self.points = len(oracle.cache)
+                return [canonical(expr, model.signals)]
+            clock.check("the check of the interpolated relation")
+        raise EliminationError(f"the interpolated relation failed its exact check ({failure})", where=where,
+                               fix=f"try another seed, or --method {self.engine} with symbolic parameters")
+
+
+class _Zippel:
+    """Sparse interpolation of the normalised coefficient vector modulo one prime (module docstring, 2–3)."""
+
+    def __init__(self, oracle: _Oracle, params: list[str], p: int, seed: int, clock: Clock):
+        self.oracle, self.params, self.p, self.clock = oracle, params, p, clock
+        self.seed = seed
+        self.rng = random.Random(seed + 1)
+        self.n = len(params)
+
+    def draw(self, avoid=()) -> int:
+        while True:
+            v = self.rng.randint(LOW, HIGH)
+            if v not in avoid:
+                return v
+
+    def values(self, theta) -> list[int]:
+        return [c % self.p for c in self.oracle(theta)]
+
+    def normalised(self, theta) -> list[int]:
+        """``g_m(θ) = c_m / c_m0 · Π θ_i^e_i`` mod p."""
+        p, vec = self.p, self.values(theta)
+        c0 = vec[self.m0]
+        if c0 == 0:
+            raise EliminationError("the normalising coefficient vanishes modulo a prime at a parameter point",
+                                   where=self.clock.what, fix="try another seed")
+        scale = pow(c0, -1, p)
+        for v, e in zip(theta, self.e):
+            scale = scale * pow(v, e, p) % p
+        return [c * scale % p for c in vec]
+
+    def lines(self) -> None:
+        """Normalising monomial ``m0``, exponents ``e_i`` and degrees ``d_i`` from the coordinate lines."""
+        p, n = self.p, self.n
+        self.anchor = tuple(self.draw() for _ in range(n))
+        size = len(self.oracle.support)
+        mix = random.Random(self.seed + 2)  # its own generator: the points do not depend on p
+        r = [mix.randrange(1, p) for _ in range(size)]
+        self.line_points: list[list[int]] = []
+        self.m0, self.e, self.d = None, [0] * n, [0] * n
+        candidates = list(range(size))
+        for i in range(n):
+            ts: list[int] = []
+            found = None
+            while found is None:
+                self.clock.check("the degrees along a coordinate line")
+                ts.append(self.draw(avoid=set(ts) | {0}))
+                if len(ts) < 3:
+                    continue
+                vecs = [self.values(self.anchor[:i] + (t,) + self.anchor[i + 1:]) for t in ts]
+                for m0 in candidates:
+                    if any(v[m0] == 0 for v in vecs):
+                        continue
+                    comb = [sum(a * b for a, b in zip(r, v)) * pow(v[m0], -1, p) % p for v in vecs]
+                    for e in range(len(ts) - 2):
+                        deg = _poly_test(ts, [c * pow(t, e, p) % p for c, t in zip(comb, ts)], p)
+                        if deg is not None:
+                            found = (m0, e, deg)
+                            break
+                    if found:
+                        break
+                if found is None and len(ts) > LINE_POINTS:
+                    mono = self.monomial_text(candidates[0]) if len(candidates) == 1 else "any monomial"
+                    raise EliminationError(
+                        f"the coefficient of {mono} is not a monomial in {self.params[i]} (after {len(ts)} points "
+                        f"on its line), which the normalisation needs", where=self.clock.what,
+                        fix="this model needs rational-function interpolation, which is not implemented; "
+                        "try another --method")
+            m0, e, deg = found
+            candidates = [m0]
+            self.m0 = m0
+            self.e[i], self.d[i] = e, deg
+            self.line_points.append(ts)
+
+    def monomial_text(self, m: int) -> str:
+        expo = self.oracle.support[m]
+        return str(sp.Mul(*(s ** k for s, k in zip(self.oracle.base, expo)))) or "1"
+
+    def run(self) -> list[dict[tuple[int, ...], int]]:
+        """``out[m][exponents of θ] = coefficient`` (mod p), for every monomial of the support."""
+        self.lines()
+        p, n = self.p, self.n
+        size = len(self.oracle.support)
+        order = sorted(range(n), key=lambda i: (-self.d[i], i))
+        self.order = order
+        # stage 1: dense in the first variable, from its line
+        v1 = order[0]
+        nodes = self.line_points[v1][: self.d[v1] + 1]
+        Vi = _vandermonde_inverse(nodes, p)
+        G = flint.nmod_mat(len(nodes), size, [x for t in nodes for x in
+                                              self.normalised(self.anchor[:v1] + (t,) + self.anchor[v1 + 1:])], p)
+        C = Vi * G
+        skel: dict[int, dict[tuple[int, ...], int]] = {m: {} for m in range(size)}
+        for a in range(len(nodes)):
+            for m in range(size):
+                c = int(C[a, m])
+                if c:
+                    skel[m][(a,)] = c
+        for k in range(1, n):
+            self.clock.check("sparse interpolation")
+            vk, prev = order[k], order[:k]
+            U = sorted(set().union(*(s.keys() for s in skel.values())))
+            for _attempt in range(3):
+                pts = [tuple(self.draw() for _ in prev) for _ in U]
+                A = flint.nmod_mat(len(U), len(U), [_mono(pt, mu, p) for pt in pts for mu in U], p)
+                if A.rank() == len(U):
+                    break
+            else:
+                raise EliminationError("singular interpolation system at random points", where=self.clock.what,
+                                       fix="try another seed")
+            Ai = A.inv()
+            taus: list[int] = []
+            while len(taus) < self.d[vk] + 1:
+                taus.append(self.draw(avoid=set(taus)))
+            rows = []  # rows[j]: |U| x size coefficients at θ_vk = taus[j]
+            for tau in taus:
+                vals = []
+                for pt in pts:
+                    theta = list(self.anchor)
+                    for v, x in zip(prev, pt):
+                        theta[v] = x
+                    theta[vk] = tau
+                    vals.extend(self.normalised(tuple(theta)))
+                rows.append(Ai * flint.nmod_mat(len(U), size, vals, p))
+            Ti = _vandermonde_inverse(taus, p)
+            new: dict[int, dict[tuple[int, ...], int]] = {m: {} for m in range(size)}
+            width = len(U) * size
+            stacked = flint.nmod_mat(len(taus), width, [int(R[u, m]) for R in rows for u in range(len(U))
+                                                        for m in range(size)], p)
+            D = Ti * stacked
+            for a in range(len(taus)):
+                for u, mu in enumerate(U):
+                    for m in range(size):
+                        c = int(D[a, u * size + m])
+                        if c:
+                            new[m][mu + (a,)] = c
+            skel = new
+        # exponents back in the parameters' order
+        inv = [order.index(i) for i in range(n)]
+        return [{tuple(mu[inv[i]] for i in range(n)): c for mu, c in skel[m].items()} for m in range(size)]
+
+
+def _mono(pt, mu, p) -> int:
+    v = 1
+    for x, k in zip(pt, mu):
+        if k:
+            v = v * pow(x, k, p) % p
+    return v
+
+
+def _combine(per_prime, primes, where) -> dict[int, dict[tuple[int, ...], int]] | None:
+    """CRT and rational reconstruction of the coefficients; a primitive integer polynomial, or None."""
+    size = len(per_prime[0])
+    fracs: dict[int, dict[tuple[int, ...], Fraction]] = {}
+    for m in range(size):
+        keys = sorted(set().union(*(pp[m].keys() for pp in per_prime)))
+        for mu in keys:
+            x, M = _crt([pp[m].get(mu, 0) for pp in per_prime], primes)
+            q = rational_reconstruction(x, M)
+            if q is None:
+                return None
+            if q:
+                fracs.setdefault(m, {})[mu] = q
+    den = lcm(*(q.denominator for d in fracs.values() for q in d.values())) if fracs else 1
+    ints = {m: {mu: int(q * den) for mu, q in d.items()} for m, d in fracs.items()}
+    g = 0
+    for d in ints.values():
+        for c in d.values():
+            g = gcd(g, c)
+    g = g or 1
+    return {m: {mu: c // g for mu, c in d.items()} for m, d in ints.items()}
+
+
+def _expression(poly, oracle: _Oracle, params: list[str]) -> sp.Expr:
+    syms = [constant(q) for q in params]
+    terms = []
+    for m, d in sorted(poly.items()):
+        mono = sp.Mul(*(s ** k for s, k in zip(oracle.base, oracle.support[m])))
+        coeff = sp.Add(*(c * sp.Mul(*(s ** k for s, k in zip(syms, mu))) for mu, c in sorted(d.items())))
+        terms.append(coeff * mono)
+    return sp.Add(*terms)
+
+
+def _check(expr, poly, oracle: _Oracle, params, rng: random.Random, model) -> str:
+    """The exact checks of the module docstring (5); the failure, or ``""``."""
+    if len(poly) != len(oracle.support):
+        return f"{len(oracle.support) - len(poly)} monomials of the support got no coefficient"
+    theta = tuple(rng.randint(LOW, HIGH) for _ in params)
+    while theta in oracle.cache:
+        theta = tuple(rng.randint(LOW, HIGH) for _ in params)
+    fresh = oracle(theta)
+    ours = []
+    for m in range(len(oracle.support)):
+        v = 0
+        for mu, c in poly.get(m, {}).items():
+            t = c
+            for x, k in zip(theta, mu):
+                t *= x ** k
+            v += t
+        ours.append(v)
+    m0 = next(i for i, c in enumerate(fresh) if c)
+    if any(a * fresh[m0] != b * ours[m0] for a, b in zip(ours, fresh)):
+        return "at a fresh parameter point it is not proportional to the engine's relation there"
+    from ..check import vanishes
+    res = vanishes(model, expr, seed=7, points=2)
+    if not res.holds:
+        return "it does not vanish on sampled trajectories of the model"
+    return ""
