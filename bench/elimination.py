@@ -12,7 +12,8 @@ its source). Problems: each MSO of structural analysis, and the whole model
 
 For each problem, in the same run:
 
-- every method of ``REGISTRY`` (``derivation``, ``groebner``, ``ritt``), each alone;
+- every method of ``REGISTRY`` (``derivation``, ``groebner``, ``ritt``, ``interpolation``: derivation at
+  specialised parameter points + sparse interpolation, per MSO only), each alone;
 - **auto**: ``rpinn.elimination.derive.derive(model, method="auto")`` on the
   problem (the portfolio: the methods in turn, each with a share of the cap);
   the relations column names the method that gave them;

@@ -15,8 +15,9 @@ engine returns, at an integer point ``θ0``, ``λ(θ0) R(θ0)`` for some unknown
 ``λ(θ0)``.
 
 1. **Support.** The support ``S`` is read from the engine's relation at one
-   random point and must be the same at a second one (and at every later
-   point: a different support stops the method with a clear error).
+   random point and must be the same at a second one; at a later point a
+   monomial may be missing (its coefficient, a polynomial in ``θ``, vanishes
+   there), but a new one stops the method with a clear error.
 2. **Normalisation.** Along each coordinate line (``θ_i = t``, the other
    parameters at a random anchor) the values are normalised by the
    coefficient of one monomial ``m0`` of ``S``; a random linear combination
@@ -34,12 +35,13 @@ engine returns, at an integer point ``θ0``, ``λ(θ0) R(θ0)`` for some unknown
 3. **Sparse interpolation** (Zippel 1979), one variable at a time, modulo
    word-size primes: the polynomial in the first variable is dense
    (``d_1 + 1`` points of its line); when variable ``k`` is added, the
-   skeleton ``U`` (the monomials in the earlier variables found so far, all
-   coefficients together) is kept, and for each of ``d_k + 1`` values of
-   ``θ_k`` the coefficients of ``U`` are solved from ``|U|`` random points of
-   the earlier variables (one ``|U| × |U|`` system, all coefficients as
-   right-hand sides, on FLINT's ``nmod_mat``), then interpolated densely in
-   ``θ_k``. A term is missed only when its coefficient vanishes at the random
+   skeleton of each coefficient (its monomials in the earlier variables
+   found so far) is kept, and for each of ``d_k + 1`` values of ``θ_k`` its
+   coefficients are solved from random points of the earlier variables (one
+   ``t × t`` system per distinct skeleton of ``t`` monomials, every
+   coefficient with that skeleton a right-hand side, on FLINT's
+   ``nmod_mat``; ``max t`` engine calls per value), then interpolated densely
+   in ``θ_k``. A term is missed only when its coefficient vanishes at the random
    anchor (probability ``≤ deg / range``): the check below catches it.
 4. **Integers.** The same (cached) evaluations are reduced modulo several
    62-bit primes; the coefficients are combined by the Chinese remainder
@@ -218,7 +220,7 @@ class _Oracle:
         if self.base is None:
             self.base = sorted(rel.free_symbols, key=lambda s: s.name)
         syms = sorted(rel.free_symbols, key=lambda s: s.name)
-        if syms != self.base:
+        if not set(syms) <= set(self.base):
             raise self.unstable(theta, f"its symbols {', '.join(map(str, syms))} differ from "
                                 f"{', '.join(map(str, self.base))}")
         slot = {s: i for i, s in enumerate(self.base)}
@@ -231,9 +233,13 @@ class _Oracle:
             terms[tuple(e)] = terms.get(tuple(e), 0) + int(c)
         if self.support is None:
             self.support = sorted(terms, reverse=True)
-        if set(terms) != set(self.support):
-            raise self.unstable(theta, f"it has {len(terms)} monomials against {len(self.support)}")
-        vec = [int(terms[m]) for m in self.support]
+        extra = set(terms) - set(self.support)
+        if extra or (len(self.cache) == 1 and len(terms) != len(self.support)):
+            # the second point must give the same support; later ones may miss a monomial whose
+            # coefficient vanishes there (a zero of a polynomial in θ), never add one
+            raise self.unstable(theta, f"it has {len(terms)} monomials against {len(self.support)}"
+                                + (f", {len(extra)} new" if extra else ""))
+        vec = [int(terms.get(m, 0)) for m in self.support]
         self.cache[theta] = vec
         return vec
 
@@ -387,47 +393,66 @@ class _Zippel:
                     skel[m][(a,)] = c
         for k in range(1, n):
             self.clock.check("sparse interpolation")
-            vk, prev = order[k], order[:k]
-            U = sorted(set().union(*(s.keys() for s in skel.values())))
-            for _attempt in range(3):
-                pts = [tuple(self.draw() for _ in prev) for _ in U]
-                A = flint.nmod_mat(len(U), len(U), [_mono(pt, mu, p) for pt in pts for mu in U], p)
-                if A.rank() == len(U):
-                    break
-            else:
-                raise EliminationError("singular interpolation system at random points", where=self.clock.what,
-                                       fix="try another seed")
-            Ai = A.inv()
-            taus: list[int] = []
-            while len(taus) < self.d[vk] + 1:
-                taus.append(self.draw(avoid=set(taus)))
-            rows = []  # rows[j]: |U| x size coefficients at θ_vk = taus[j]
-            for tau in taus:
-                vals = []
-                for pt in pts:
-                    theta = list(self.anchor)
-                    for v, x in zip(prev, pt):
-                        theta[v] = x
-                    theta[vk] = tau
-                    vals.extend(self.normalised(tuple(theta)))
-                rows.append(Ai * flint.nmod_mat(len(U), size, vals, p))
-            Ti = _vandermonde_inverse(taus, p)
-            new: dict[int, dict[tuple[int, ...], int]] = {m: {} for m in range(size)}
-            width = len(U) * size
-            stacked = flint.nmod_mat(len(taus), width, [int(R[u, m]) for R in rows for u in range(len(U))
-                                                        for m in range(size)], p)
-            D = Ti * stacked
-            for a in range(len(taus)):
-                for u, mu in enumerate(U):
-                    for m in range(size):
-                        c = int(D[a, u * size + m])
-                        if c:
-                            new[m][mu + (a,)] = c
-            skel = new
+            skel = self.stage(skel, order[k], order[:k], size)
         # exponents back in the parameters' order
         inv = [order.index(i) for i in range(n)]
         return [{tuple(mu[inv[i]] for i in range(n)): c for mu, c in skel[m].items()} for m in range(size)]
 
+
+    def stage(self, skel, vk: int, prev: list[int], size: int):
+        """Add variable ``vk`` to the skeleton in the variables ``prev`` (Zippel's step, module docstring 3).
+
+        Coefficients with the same skeleton share one system; a skeleton of ``t`` monomials uses the first
+        ``t`` of ``T = max t`` random points, so each value of ``θ_vk`` costs ``T`` engine calls.
+        """
+        p = self.p
+        groups: dict[tuple, list[int]] = {}
+        for m in range(size):
+            if skel[m]:
+                groups.setdefault(tuple(sorted(skel[m])), []).append(m)
+        T = max(len(g) for g in groups)
+        for _attempt in range(3):
+            pts = [tuple(self.draw() for _ in prev) for _ in range(T)]
+            inverses = {}
+            for sup in groups:
+                A = flint.nmod_mat(len(sup), len(sup), [_mono(pt, mu, p) for pt in pts[:len(sup)] for mu in sup], p)
+                if A.rank() < len(sup):
+                    break
+                inverses[sup] = A.inv()
+            else:
+                break
+        else:
+            raise EliminationError("singular interpolation system at random points", where=self.clock.what,
+                                   fix="try another seed")
+        taus: list[int] = []
+        while len(taus) < self.d[vk] + 1:
+            taus.append(self.draw(avoid=set(taus)))
+        solved = {sup: [] for sup in groups}  # per τ: the coefficients of sup, row u, column j (= groups[sup][j])
+        for tau in taus:
+            vals = []
+            for pt in pts:
+                theta = list(self.anchor)
+                for v, x in zip(prev, pt):
+                    theta[v] = x
+                theta[vk] = tau
+                vals.append(self.normalised(tuple(theta)))
+            for sup, ms in groups.items():
+                B = flint.nmod_mat(len(sup), len(ms), [vals[s][m] for s in range(len(sup)) for m in ms], p)
+                solved[sup].append(inverses[sup] * B)
+        Ti = _vandermonde_inverse(taus, p)
+        new: dict[int, dict[tuple[int, ...], int]] = {m: {} for m in range(size)}
+        for sup, ms in groups.items():
+            t, w = len(sup), len(ms)
+            stacked = flint.nmod_mat(len(taus), t * w, [int(X[u, j]) for X in solved[sup] for u in range(t)
+                                                        for j in range(w)], p)
+            D = Ti * stacked
+            for a in range(len(taus)):
+                for u, mu in enumerate(sup):
+                    for j, m in enumerate(ms):
+                        c = int(D[a, u * w + j])
+                        if c:
+                            new[m][mu + (a,)] = c
+        return new
 
 def _mono(pt, mu, p) -> int:
     v = 1

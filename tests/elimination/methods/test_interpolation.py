@@ -102,7 +102,7 @@ def test_a_support_that_changes_is_an_error(monkeypatch):
     def drifting(self, theta):
         rel = original(self, theta)
         calls.append(theta)
-        return rel if len(calls) == 1 else rel + rel.free_symbols.pop() ** 7
+        return rel if len(calls) == 1 else rel + sorted(rel.free_symbols, key=str)[0] ** 7
 
     monkeypatch.setattr(I._Oracle, "relation", drifting)
     with pytest.raises(EliminationError, match="support is not the same at every parameter point"):
