@@ -51,7 +51,7 @@ from ..canonical import canonical_of
 from ..ring import Ring, free_of, primitive
 from ..sampling import rational_arguments, sample_points, vanishing_at
 from .base import EliminationMethod, EliminationProblem, register
-from .factors import essential_part
+from .factors import essential_part, without_coefficient_content
 from .system import prolonged_system, sort_relations
 
 __all__ = ["Derivation", "DerivationOptions", "Pruner", "causal_matching"]
@@ -229,6 +229,7 @@ class Derivation(EliminationMethod):
                     else:
                         q = primitive(polys[j].resultant(p, ring.name(x)))
                     clock.check_size(len(q), f"elimination of {x.name}")
+                    q = without_coefficient_content(ring, q, unknown_idx | signal_idx)
                     polys[j] = q if plain else pruner(q)
         out = []
         for j in sorted(alive):

@@ -16,6 +16,8 @@ kept once (the relation is the square-free part).
 """
 from __future__ import annotations
 
+import random
+
 import flint
 import sympy as sp
 
@@ -26,7 +28,7 @@ from ..model import Model
 from ..ring import Ring, primitive
 from ..sampling import rational_arguments, sample_points, vanishing_at
 
-__all__ = ["essential_part", "signal_factors"]
+__all__ = ["essential_part", "signal_factors", "without_coefficient_content"]
 
 #: seeds of the sample points that tell the relation's factor from a spurious one
 SEEDS = (101, 202, 303)
@@ -58,6 +60,57 @@ def signal_factors(ring: Ring, facs, signal_vars: set[int]) -> list:
             f = primitive(f)
             unique.setdefault(str(f), f)
     return [unique[k] for k in sorted(unique, key=lambda k: (len(unique[k]), k))]
+
+
+def without_coefficient_content(ring: Ring, poly: flint.fmpz_mpoly, jet_vars: set[int]) -> flint.fmpz_mpoly:
+    """``poly`` divided by its content over the coefficients: the gcd, a polynomial in the
+    parameters and constants, of its coefficients as a polynomial in the jets ``jet_vars``.
+
+    The content is non-zero for generic parameter values, so dropping it keeps
+    the relation ``poly = 0``; resultants by pivots whose leading coefficient is
+    a parameter expression (``k4 + k5``) pile such factors up: on the CRN's MSO5
+    an intermediate eliminant of 6682 terms is ``k1 k5^2 k3^6 (k2 + k3)^2 (k4 + k5)^7``
+    times 827 terms. The content divides every specialisation of the jets, so
+    it divides the gcd of two random integer specialisations (usually 1, which
+    ends the search); each irreducible factor of that gcd is divided out as
+    often as it divides ``poly`` exactly. The monomial content in the
+    coefficients is removed first. Deterministic (seeded by the size of ``poly``).
+    """
+    if poly.is_zero():
+        return poly
+    degs = poly.degrees()
+    jets = [i for i in sorted(jet_vars) if degs[i]]
+    coeffs = [i for i in range(ring.nvars) if i not in jet_vars and degs[i]]
+    if not jets or not coeffs:
+        return poly
+    mono = poly.term_content().degrees()
+    if any(mono[i] for i in coeffs):
+        e = [0] * ring.nvars
+        for i in coeffs:
+            e[i] = int(mono[i])
+        poly = poly / ring.ctx.from_dict({tuple(e): 1})
+    rng = random.Random(len(poly))
+    evals = []
+    for _attempt in range(8):
+        g = poly.subs({i: rng.randint(2, 1 << 16) for i in jets})
+        if not g.is_zero():
+            evals.append(g)
+            if len(evals) == 2:
+                break
+    if not evals:
+        return poly
+    cand = evals[0] if len(evals) == 1 else evals[0].gcd(evals[1])
+    if cand.is_constant():
+        return poly
+    for f, _e in cand.factor()[1]:
+        if f.is_constant():
+            continue
+        while True:
+            q, r = divmod(poly, f)
+            if not r.is_zero():
+                break
+            poly = q
+    return primitive(poly)
 
 
 #: eliminants longer than this are factored in a child process under the clock

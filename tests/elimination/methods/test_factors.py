@@ -1,0 +1,26 @@
+"""Shared eliminant clean-up (:mod:`rpinn.elimination.methods.factors`): the content over the parameters."""
+from __future__ import annotations
+
+import sympy as sp
+
+from rpinn.elimination.methods.factors import without_coefficient_content
+from rpinn.elimination.ring import Ring
+
+x, y, k1, k3, k4, k5 = sp.symbols("x y k1 k3 k4 k5")
+RING = Ring([x, y, k1, k3, k4, k5])
+JETS = {0, 1}
+
+
+def test_the_content_in_the_parameters_is_divided_out():
+    core = x * y * k1 + k3 * y**2 - x + 7
+    poly = RING.from_sympy(sp.expand(k3**3 * (k4 + k5) ** 2 * (k1 + k3) * core))
+    out = without_coefficient_content(RING, poly, JETS)
+    assert sp.expand(RING.to_sympy(out) - core) == 0
+
+
+def test_a_polynomial_without_content_is_unchanged_and_jets_are_never_divided_out():
+    poly = RING.from_sympy(sp.expand((x + k1) * (x * y - k4) * (y + k5)))
+    assert without_coefficient_content(RING, poly, JETS) == poly
+    only_params = RING.from_sympy(sp.expand((k4 + k5) ** 2 * k1))
+    assert without_coefficient_content(RING, only_params, JETS) == only_params
+
