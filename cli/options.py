@@ -215,8 +215,9 @@ def fdi_options(fn):
         click.option("--differentiator", type=click.Choice(sorted(n for n in REGISTRY if n != "given")),
                      default="savgol", show_default=True, help="How signal derivatives are estimated."),
         click.option("--window", type=int, default=None,
-                     help="Savitzky-Golay window in samples (odd; default from the data: at most 401, a third of the "
-                          "shortest hold between input jumps)."),
+                     help="Savitzky-Golay window in samples (odd; default from the data: the longest up to 401, 801 "
+                          "for third-order ARRs, that masks at most half the record, halved where the fault-free "
+                          "data show smoothing bias)."),
         click.option("--degree", type=int, default=None,
                      help="Savitzky-Golay polynomial degree (default: highest order needed, at least 2)."),
         click.option("--quantile", type=Number(0.5, max=1.0), default=None, help="Threshold quantile of |residual statistic| on fault-free data (0.999)."),
