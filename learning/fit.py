@@ -177,16 +177,30 @@ def fit_rpinn(bundle, data, config, device, dtype, progress):
         # 2. ARR scales and initial parameters from the warm-up surrogate
         jets, d = jets_at(full)                  # the warm-up surrogate: it does not change in this step
         jumps, colloc = jumps_at(full, d), full.colloc
-        if config.arr_scale != "none":
-            loss_r.set_scales({n: v[:, colloc] for n, v in jets.items()},
-                              {n: torch.as_tensor(loss_r.guess[n], dtype=dtype, device=device) for n in names})
-        reduced = None
-        if use_varpro:
-            pars.values = loss_r.solve(jets, full.wc, jumps=jumps)
-        elif config.varpro:     # not affine (or normalised): the reduced solve gives a data-driven start
-            reduced = loss_r.reduce(jets, full.wc, pars.report(), jumps=jumps)
-            if reduced is not None:
-                pars.assign(reduced)
+        jets_c = {n: v[:, colloc] for n, v in jets.items()}
+        guess_t = {n: torch.as_tensor(loss_r.guess[n], dtype=dtype, device=device) for n in names}
+
+        def initial_parameters():
+            if config.arr_scale != "none":
+                loss_r.set_scales(jets_c, guess_t)
+            if use_varpro:
+                pars.values = loss_r.solve(jets, full.wc, jumps=jumps)
+            elif config.varpro:     # not affine (or normalised): the reduced solve gives a data-driven start
+                found = loss_r.reduce(jets, full.wc, loss_r.guess, jumps=jumps)
+                if found is not None:
+                    pars.assign(found)
+                return found
+            return None
+        reduced = initial_parameters()
+        # a relation whose residual at that start is as large as its parameter-free part has collapsed onto
+        # it (the parameters explain nothing of it): divided by its largest term's coefficient, start again
+        if config.varpro and loss_r.rechoose_collapsed(jets_c, pars.report()):
+            if use_varpro and not loss_r.affine:
+                use_varpro = False               # divided by a parameter coefficient: the gradient path
+                pars.projected = False
+                pars.variable.requires_grad_(True)
+            pars.assign(loss_r.guess)
+            reduced = initial_parameters()
         if config.arr_scale == "balanced" and (use_varpro or reduced is not None):   # else "data"
             target = float(data_loss(d[0], full).detach()) * config.balance
             loss_r.set_residual_scales({n: v[:, colloc] for n, v in jets.items()}, pars.current(), target)
@@ -237,6 +251,7 @@ def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay,
     fitted_np = lay.to_numpy(pred)
     outcome = {"arrs": [a.name for a in arrs], "arr_scales": dict(zip([a.name for a in arrs], loss_r.scales)),
                "normalisers": {a.name: n.text for a, n in zip(arrs, loss_r.normalisers) if n is not None},
+               "normalisers_rechosen": list(loss_r.rechosen),
                "variable_projection": bool(config.varpro and loss_r.affine), "segments_used": lay.S,
                "windows": list(lay.series.windows),
                "arr_evaluation": "monomial basis" if loss_r.poly is not None else "closures",

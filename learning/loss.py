@@ -30,6 +30,11 @@ from .normalise import Normaliser, reduced_solve
 from .polynomial import Polynomials, TooLarge
 
 
+#: a relation whose residual RMS exceeds this fraction of its parameter-free part's has collapsed
+#: (:meth:`ArrLoss.rechoose_collapsed`): a consistent fit leaves a residual far below that part
+COLLAPSED = 0.5
+
+
 class ArrLoss:
     """Compiled residuals of the selected ARRs, their scales, and the parameter solve.
 
@@ -73,6 +78,8 @@ class ArrLoss:
             self.bounds[p["name"]] = (-math.inf if lo is None else float(lo), math.inf if hi is None else float(hi))
         self.used = sorted(set().union(*(a.parameters or [] for a in arrs)) & set(self.names))
         self.scales = [1.0] * len(arrs)
+        #: relations whose normaliser was re-chosen on data (:meth:`rechoose_collapsed`)
+        self.rechosen: list[str] = []
         orders: dict[str, int] = {}
         for a in arrs:
             for k, v in signal_orders(a.expr).items():
@@ -87,6 +94,35 @@ class ArrLoss:
         """The normaliser of relation ``i`` at ``params`` (1 when it is trivial or absent)."""
         n = self.normalisers[i]
         return 1.0 if n is None or n.trivial else n.value(params)
+
+    def rechoose_collapsed(self, jets, params) -> list[str]:
+        """Re-choose the normaliser of every relation that has *collapsed* at ``params``.
+
+        A relation divided by a parameter-free coefficient (the data-free choice) has collapsed when
+        its residual on ``jets`` is as large as its parameter-free part (RMS over the batch, ratio
+        above :data:`COLLAPSED`): the parameters explain nothing of the part that was to hold off
+        the trivial point, because that part is small on the data (below what the jets' errors make
+        of the other terms). Such a relation is divided by the coefficient of its largest
+        one-monomial term instead (:meth:`Normaliser.choose_on`, at the guesses). Updates
+        :attr:`normalised` and :attr:`affine`; returns the names of the relations whose normaliser
+        changed."""
+        if self.poly is None:
+            return []
+        with torch.no_grad():
+            p = {n: torch.as_tensor(float(v)) for n, v in params.items()}
+            raw = self.poly.residuals(self.poly.forms(jets), p)
+            free = self.poly.residuals(self.poly.forms(jets), {n: torch.zeros(()) for n in params})
+        changed = []
+        for a, n, r, r0 in zip(self.arrs, self.normalisers, raw, free):
+            if n is None or not n.trivial:
+                continue
+            rms, rms0 = (float(torch.sqrt(torch.mean(v ** 2))) for v in (r, r0))
+            if rms > COLLAPSED * rms0 and n.choose_on(jets, self.guess):
+                changed.append(a.name)
+        self.normalised = any(n is not None and not n.trivial for n in self.normalisers)
+        self.affine = self.affine and not self.normalised
+        self.rechosen += changed
+        return changed
 
     def set_scales(self, jets, params) -> None:
         """Data-derived scale of every ARR (floored to avoid division by zero)."""

@@ -17,7 +17,18 @@ The normaliser is chosen from the relation's expansion in the monomial basis
 relation is then unchanged up to a constant), else a coefficient that is one
 parameter monomial (``3c`` above), else the shortest coefficient polynomial;
 among equals, the monomial of the highest derivative order (the relation's
-leader, as in Ritt's ranking), then the first in sorted order.
+leader, as in Ritt's ranking), then the first in sorted order. That choice
+knows no data, and a coefficient fixed to 1 holds off the trivial point only if
+its term is not small *on the data*: where the parameter-free terms are tiny
+(three_tank_torricelli's relation, whose free terms carry the slow input's
+``u1''``, are 10^-4 of its largest term), scaling every parameter down still
+sends the residual towards zero. So a relation whose start on the warm-up
+surrogate has *collapsed* (its residual as large as its parameter-free part:
+:meth:`rpinn.learning.loss.ArrLoss.rechoose_collapsed`) gets a normaliser
+chosen on the data (:meth:`Normaliser.choose_on`): the coefficient of the
+relation's largest term at the guesses among those whose coefficient is one
+monomial (a constant or a parameter product: non-zero wherever the parameters
+are, so no barrier inside the parameter space), ties by the rank above.
 
 The *reduced solve* finds the parameters that minimise the normalised
 ``MSE_r`` for a fixed network (the warm-up surrogate): with the forms ``F`` of
@@ -70,6 +81,14 @@ def _coef_text(poly: dict) -> str:
     return " + ".join(out) or "0"
 
 
+def _rank(item) -> tuple:
+    """Data-free preference of a normaliser ``(monomial, coefficient)``: a parameter-free coefficient,
+    then one parameter monomial, then the shortest polynomial; then the highest derivative order."""
+    m, p = item
+    free = len(p) == 1 and next(iter(p)) == ()
+    return (0 if free else 1 if len(p) == 1 else 2, len(p), _order(m), m)
+
+
 class Normaliser:
     """The coefficient ``θ(p)`` one relation is divided by (see the module docstring).
 
@@ -91,20 +110,54 @@ class Normaliser:
             coef = by_mono.setdefault(m, {})
             coef[pm] = coef.get(pm, 0.0) + c
         by_mono = {m: {pm: c for pm, c in p.items() if c != 0.0} for m, p in by_mono.items()}
-        by_mono = {m: p for m, p in by_mono.items() if p}
-
-        def rank(item):
-            m, p = item
-            free = len(p) == 1 and next(iter(p)) == ()
-            single = len(p) == 1
-            return (0 if free else 1 if single else 2, len(p), _order(m), m)
-        if not by_mono:
-            self.monomial, self.coef = (), {(): 1.0}
+        #: ``{signal monomial: {parameter monomial: float}}``, the relation's expansion
+        self.expansion = {m: p for m, p in by_mono.items() if p}
+        if not self.expansion:
+            self._set((), {(): 1.0})
         else:
-            self.monomial, self.coef = min(by_mono.items(), key=rank)
+            self._set(*min(self.expansion.items(), key=_rank))
+
+    def _set(self, monomial, coef) -> None:
+        self.monomial, self.coef = monomial, coef
         self.trivial = set(self.coef) == {()}
         self.parameters = sorted({n for pm in self.coef for n, _ in pm})
         self.text = f"coefficient of {_mono_text(self.monomial)} ({_coef_text(self.coef)})"
+
+    def term_sizes(self, jets, params: Mapping[str, float]) -> dict:
+        """RMS over the batch of every term ``θ_m(p)·m(jets)`` of the relation, ``{monomial: float}``."""
+        values: dict = {}
+
+        def mono(m):
+            if m not in values:
+                v = torch.ones(())
+                for (name, d), e in m:
+                    series = jets[name][d]
+                    v = v * (series ** e if e > 1 else series)
+                values[m] = v
+            return values[m]
+        with torch.no_grad():
+            out = {}
+            for m, coef in self.expansion.items():
+                c = sum(v * math.prod(float(params[n]) ** e for n, e in pm) for pm, v in coef.items())
+                out[m] = float(torch.sqrt(torch.mean((c * mono(m)) ** 2))) if m else abs(c)
+        return out
+
+    def choose_on(self, jets, params: Mapping[str, float]) -> bool:
+        """Re-choose ``θ`` on data: the coefficient of the relation's *largest* term on ``jets`` at
+        ``params`` among those whose coefficient is one monomial (a constant or a parameter product,
+        non-zero wherever the parameters are), ties by the data-free rank. A normaliser whose term is
+        small on the data does not hold off the trivial point: on three_tank_torricelli the
+        parameter-free terms (in ``u1''``) are 10^-4 of the largest and every parameter scaled by 1/10
+        lowered the relation's mean square by 10^10. Returns whether ``θ`` changed."""
+        single = {m: p for m, p in self.expansion.items() if len(p) == 1}
+        if not single:
+            return False
+        size = self.term_sizes(jets, params)
+        best = min(single.items(), key=lambda item: (-size[item[0]], _rank(item)))
+        if best[0] == self.monomial or not math.isfinite(size[best[0]]) or size[best[0]] <= 0.0:
+            return False
+        self._set(*best)
+        return True
 
     def value(self, params: Mapping[str, torch.Tensor | float]):
         """``θ(p)`` for tensors or floats."""

@@ -78,3 +78,69 @@ def test_without_the_normaliser_the_fit_collapses():
     start = {k: v * 0.5 for k, v in TRUE.items()}
     p = reduced_solve(poly, [unit], [1.0], F, w, start, BOUNDS, ["a", "b", "c"])
     assert abs(p["c"]) < 1e-3 or abs(p["b"]) < 1e-3
+
+
+def small_free_term(noise=0.02):
+    """``v - a y' - a b y = 0`` on ``y' = -b y + v/a`` (a = 100, b = 3, y(0) = 1, v = sin t), with
+    noise on ``y'``: the two parameter terms are of size ~3 and nearly cancel, the parameter-free
+    term ``v`` is ~1/300 of them (as the input terms of three_tank_torricelli's relation)."""
+    a0, b0 = 100.0, 3.0
+    t = np.linspace(0, 3, 601)
+    forced = lambda t: (np.sin(t) * b0 - np.cos(t)) / (a0 * (1 + b0 ** 2))
+    y = (1 - forced(0)) * np.exp(-b0 * t) + forced(t)
+    dy = -b0 * y + np.sin(t) / a0
+    rng = np.random.default_rng(0)
+    jets = {"y": torch.tensor(np.stack([y, dy + noise * rng.standard_normal(t.size)])),
+            "v": torch.tensor(np.sin(t))[None]}
+    e = A.add(A.sig("v", 0), A.mul(A.num(-1), A.par("a"), A.sig("y", 1)),
+              A.mul(A.num(-1), A.par("a"), A.par("b"), A.sig("y", 0)))
+    return e, jets, {"a": a0, "b": b0}
+
+
+@pytest.mark.parametrize("factor", [0.5, 1.5])
+def test_a_free_coefficient_small_on_the_data_is_replaced_by_the_largest_term(factor):
+    """With the parameter-free normaliser (the data-free choice) the solve slides towards a = 0
+    (the noise of the large terms outweighs the small free one); re-chosen on the data (the largest
+    one-monomial term) it recovers a and b."""
+    e, jets, true = small_free_term()
+    poly = Polynomials([e], {})
+    F = poly.forms(jets)
+    w = torch.full(F.shape[1:], 1.0 / F.shape[1], dtype=torch.float64)
+    bounds = {"a": (0.0, 1e4), "b": (0.0, 1e3)}
+    start = {k: v * factor for k, v in true.items()}
+    n = Normaliser(e, {})
+    assert n.trivial                                               # the data-free rank: coefficient of v
+    old = reduced_solve(poly, [n], [1.0], F, w, start, bounds, ["a", "b"])
+    assert old["a"] < 0.2 * true["a"]
+    assert n.choose_on(jets, start) and not n.trivial and n.monomial != ((("v", 0), 1),)
+    new = reduced_solve(poly, [n], [1.0], F, w, start, bounds, ["a", "b"])
+    assert abs(new["a"] / true["a"] - 1) < 0.2 and abs(new["b"] / true["b"] - 1) < 0.01
+
+
+def test_a_free_coefficient_that_is_the_largest_term_is_kept():
+    """``y' + a y - b u`` keeps its parameter-free normaliser where ``y'`` is its largest term, and
+    takes ``a`` (of ``y``) where ``a y`` is."""
+    e = A.add(A.sig("y", 1), A.mul(A.par("a"), A.sig("y", 0)), A.mul(A.num(-1), A.par("b"), A.sig("u", 0)))
+    t = torch.linspace(0, 1, 101, dtype=torch.float64)
+    jets = {"y": torch.stack([torch.sin(t), 10 * torch.cos(t)]), "u": torch.sin(t)[None]}
+    n = Normaliser(e, {})
+    assert not n.choose_on(jets, {"a": 1.0, "b": 1.0}) and n.trivial
+    assert n.choose_on(jets, {"a": 100.0, "b": 1.0}) and n.coef == {(("a", 1),): 1.0}
+
+
+def test_only_a_collapsed_relation_is_renormalised():
+    """``ArrLoss.rechoose_collapsed``: on exact jets the residual at the true parameters is zero, far
+    below the relation's parameter-free part ``v``, and the data-free normaliser stays; with the noisy
+    jets at the collapsed start of the data-free solve (a = 10) the residual is as large as ``v``
+    (the parameters explain nothing of it) and the relation is divided by the coefficient of its
+    largest term instead (variable projection is then off: the relation is not affine any more)."""
+    from rpinn.learning.loss import ArrLoss
+    arr = lambda e: A.Arr(name="ARR1", equations=["e1"], expr=e)
+    e, exact, true = small_free_term(noise=0.0)
+    params = [{"name": n, "guess": v * 1.5, "bounds": [0, None]} for n, v in true.items()]
+    loss = ArrLoss([arr(e)], {}, params, residual="sum_of_squares")
+    assert loss.rechoose_collapsed(exact, true) == [] and loss.normalisers[0].trivial
+    e, noisy, _ = small_free_term()
+    loss = ArrLoss([arr(e)], {}, params, residual="sum_of_squares")
+    assert loss.rechoose_collapsed(noisy, {"a": 10.0, "b": 3.05}) == ["ARR1"]
+    assert not loss.normalisers[0].trivial and not loss.affine and loss.rechosen == ["ARR1"]
