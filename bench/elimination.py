@@ -235,7 +235,7 @@ def main(argv=None):
     default = default_methods()
     summary: dict[str, dict[str, list]] = {}
     t_start = time.perf_counter()
-    header = (f"{'model':<16} {'problem':<7} {'method':<11} {'seconds':>9} {'relations (terms)':<22} "
+    header = (f"{'model':<16} {'problem':<7} {'method':<13} {'seconds':>9} {'relations (terms)':<22} "
               f"{'/DA':>8} {'naive/':>8} {'agree':>5} {'exact':>5}")
     print(header)
     print("-" * len(header))
@@ -292,7 +292,7 @@ def main(argv=None):
                     summary.setdefault(name, {}).setdefault(mname, []).append((label, dt))
                 elif method_row:
                     summary.setdefault(name, {}).setdefault(mname, []).append((label, status))
-                print(f"{mname:<16} {label:<7} {name:<11} {fmt_time(status, dt)} {rel:<22} {vs_da:>8} "
+                print(f"{mname:<16} {label:<7} {name:<13} {fmt_time(status, dt)} {rel:<22} {vs_da:>8} "
                       f"{vs_naive:>8} {agree:>5} {exact:>5}", flush=True)
     print()
     print("Which models each method solves (all problems, worst time):")
@@ -303,7 +303,7 @@ def main(argv=None):
             failed = [f"{lab}:{r}" for lab, r in runs if not isinstance(r, float)]
             cell = f"{mname} {max(times):.2f}s" if times and not failed else f"{mname} " + ",".join(failed)[:30]
             cells.append(cell)
-        print(f"  {name:<11} " + "; ".join(cells))
+        print(f"  {name:<13} " + "; ".join(cells))
     print(f"default method: {default[0]} per MSO, {default[1]} for the whole model; "
           f"total benchmark time {time.perf_counter() - t_start:.0f} s")
 
