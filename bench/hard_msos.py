@@ -1,0 +1,126 @@
+"""The hard MSOs of HIV and CRN (issue 13): every method alone and DifferentialAlgebra, per MSO.
+
+Usage::
+
+    .venv/bin/python bench/hard_msos.py                       # hiv and crn, every MSO, 20 s cap
+    .venv/bin/python bench/hard_msos.py --models hiv --msos MSO3 --cap 20
+    .venv/bin/python bench/hard_msos.py --integer             # parameters replaced by integers
+
+Each run is a forked child killed at ``--cap`` seconds (the method's own time
+budget is the same cap; the term budget is the default 50 000). Columns: wall
+seconds, CPU seconds of the child and of the processes it waited for (FLINT
+calls that run under the clock in a child of their own), the status and the
+number of terms of each relation. ``--integer`` replaces every parameter by
+a fixed random integer in 2..9 (seed 7) before structural analysis, which
+shows how much of a relation's size is due to the symbolic parameters.
+DifferentialAlgebra (``bench/da_oracle.py``, Boulier's BLAD, ``singsol='none'``,
+the ranking of ritt) is given the same cap and the MSO's equations.
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import random
+import re
+import resource
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import da_oracle  # noqa: E402
+import sympy as sp  # noqa: E402
+import yaml  # noqa: E402
+
+from rpinn.elimination.methods import REGISTRY  # noqa: E402
+from rpinn.elimination.methods.base import Budget, EliminationProblem  # noqa: E402
+from rpinn.elimination.model import load_model  # noqa: E402
+from rpinn.elimination.structural import msos_of  # noqa: E402
+
+METHODS = ("derivation", "groebner", "ritt")
+
+
+def integer_copy(path: Path, out: Path) -> Path:
+    """The model file with every parameter name replaced by an integer in 2..9 (seed 7)."""
+    d = yaml.safe_load(path.read_text())
+    rnd = random.Random(7)
+    values = {p: rnd.randint(2, 9) for p in d.get("parameters") or {}}
+    eqs = {}
+    for name, text in d["equations"].items():
+        for p, v in values.items():
+            text = re.sub(rf"\b{re.escape(p)}\b", str(v), text)
+        eqs[name] = text
+    d.update(equations=eqs, parameters={}, name=d["name"] + "_int")
+    out.write_text(yaml.safe_dump(d, sort_keys=False))
+    return out
+
+
+def _cpu() -> float:
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _child(conn, fn):
+    c0, t0 = _cpu(), time.perf_counter()
+    try:
+        rels = fn()
+        conn.send(("ok", time.perf_counter() - t0, _cpu() - c0, [len(sp.Add.make_args(sp.expand(r))) for r in rels]))
+    except Exception as exc:  # noqa: BLE001 - reported in the table
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        kind = "budget" if type(exc).__name__ == "BudgetExceededError" else "error"
+        conn.send((kind, time.perf_counter() - t0, _cpu() - c0, text))
+    finally:
+        conn.close()
+
+
+def timed(fn, cap: float):
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_child, args=(child, fn))
+    t0 = time.perf_counter()
+    proc.start()
+    child.close()
+    result = parent.recv() if parent.poll(cap + 5) else None
+    proc.join(1)
+    if proc.is_alive():
+        proc.kill()
+        proc.join()
+    return result or ("killed", time.perf_counter() - t0, float("nan"), f"killed at {cap:g} s")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--models", nargs="*", default=["hiv", "crn"])
+    ap.add_argument("--msos", nargs="*", help="only these MSOs (default: all)")
+    ap.add_argument("--methods", nargs="*", default=list(METHODS) + ["DA"])
+    ap.add_argument("--cap", type=float, default=20.0, help="seconds per run (the methods' time budget)")
+    ap.add_argument("--integer", action="store_true", help="parameters replaced by integers")
+    args = ap.parse_args(argv)
+    print(f"{'model':<8} {'mso':<5} {'method':<10} {'wall s':>7} {'cpu s':>7}  result")
+    for name in args.models:
+        path = HERE / "models" / f"{name}.yaml"
+        if args.integer:
+            path = integer_copy(path, Path("/tmp") / f"rpinn_hard_{name}_int.yaml")
+        model = load_model(path)
+        for mso in msos_of(model):
+            if args.msos and mso.name not in args.msos:
+                continue
+            problem = EliminationProblem(model, mso.name, tuple(mso.equations), mso.plan)
+            for method in args.methods:
+                if method == "DA":
+                    if not da_oracle.available():
+                        continue
+                    fn = (lambda eqs=tuple(mso.equations):
+                          da_oracle.io_equations(model, equations=list(eqs), timeout=int(args.cap)))
+                else:
+                    fn = lambda m=method: REGISTRY[m]().eliminate(problem, Budget(seconds=args.cap))
+                status, wall, cpu, out = timed(fn, args.cap)
+                shown = f"ok {out} terms" if status == "ok" else f"{status}: {out[:90]}"
+                print(f"{name:<8} {mso.name:<5} {method:<10} {wall:7.2f} {cpu:7.2f}  {shown}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
