@@ -41,7 +41,9 @@ engine returns, at an integer point ``θ0``, ``λ(θ0) R(θ0)`` for some unknown
    ``t × t`` system per distinct skeleton of ``t`` monomials, every
    coefficient with that skeleton a right-hand side, on FLINT's
    ``nmod_mat``; ``max t`` engine calls per value), then interpolated densely
-   in ``θ_k``. A term is missed only when its coefficient vanishes at the random
+   in ``θ_k``. A parameter in which every coefficient is a single monomial on
+   its line (a scaling such as ``y = k x``) gets no stage: its exponents are
+   read from the line. A term is missed only when its coefficient vanishes at the random
    anchor (probability ``≤ deg / range``): the check below catches it.
 4. **Integers.** The same (cached) evaluations are reduced modulo several
    62-bit primes; the coefficients are combined by the Chinese remainder
@@ -371,33 +373,59 @@ class _Zippel:
         expo = self.oracle.support[m]
         return str(sp.Mul(*(s ** k for s, k in zip(self.oracle.base, expo)))) or "1"
 
+    def along(self, i: int, size: int) -> flint.nmod_mat:
+        """Dense coefficients (rows: powers of ``θ_i``) of every ``g_m`` on the coordinate line of ``θ_i``."""
+        nodes = self.line_points[i][: self.d[i] + 1]
+        G = flint.nmod_mat(len(nodes), size, [x for t in nodes for x in
+                                              self.normalised(self.anchor[:i] + (t,) + self.anchor[i + 1:])], self.p)
+        return _vandermonde_inverse(nodes, self.p) * G
+
     def run(self) -> list[dict[tuple[int, ...], int]]:
         """``out[m][exponents of θ] = coefficient`` (mod p), for every monomial of the support."""
         self.lines()
         p, n = self.p, self.n
         size = len(self.oracle.support)
-        order = sorted(range(n), key=lambda i: (-self.d[i], i))
-        self.order = order
-        # stage 1: dense in the first variable, from its line
-        v1 = order[0]
-        nodes = self.line_points[v1][: self.d[v1] + 1]
-        Vi = _vandermonde_inverse(nodes, p)
-        G = flint.nmod_mat(len(nodes), size, [x for t in nodes for x in
-                                              self.normalised(self.anchor[:v1] + (t,) + self.anchor[v1 + 1:])], p)
-        C = Vi * G
+        # a parameter in which every coefficient is one monomial (a scaling such as y = k*x) needs no
+        # stage: its exponent in each coefficient is read from its line, the others are taken at its anchor
+        single: dict[int, list[int]] = {}
+        lines = {}
+        for i in range(n):
+            C = lines[i] = self.along(i, size)
+            nonzero = [[a for a in range(C.nrows()) if int(C[a, m])] for m in range(size)]
+            if all(len(z) == 1 for z in nonzero):
+                single[i] = [z[0] for z in nonzero]
+        order = sorted((i for i in range(n) if i not in single), key=lambda i: (-self.d[i], i))
+        self.order, self.single = order, sorted(single)
         skel: dict[int, dict[tuple[int, ...], int]] = {m: {} for m in range(size)}
-        for a in range(len(nodes)):
-            for m in range(size):
-                c = int(C[a, m])
-                if c:
-                    skel[m][(a,)] = c
-        for k in range(1, n):
+        if order:  # stage 1: dense in the first variable, from its line
+            C = lines[order[0]]
+            for a in range(C.nrows()):
+                for m in range(size):
+                    c = int(C[a, m])
+                    if c:
+                        skel[m][(a,)] = c
+        else:
+            g = self.normalised(self.anchor)
+            skel = {m: {(): g[m]} for m in range(size) if g[m]} | {m: {} for m in range(size) if not g[m]}
+        for k in range(1, len(order)):
             self.clock.check("sparse interpolation")
             skel = self.stage(skel, order[k], order[:k], size)
-        # exponents back in the parameters' order
-        inv = [order.index(i) for i in range(n)]
-        return [{tuple(mu[inv[i]] for i in range(n)): c for mu, c in skel[m].items()} for m in range(size)]
-
+        # exponents back in the parameters' order; the single-monomial parameters' factors divided out
+        out = []
+        for m in range(size):
+            undo = 1
+            for i, a in single.items():
+                undo = undo * pow(self.anchor[i], -a[m], p) % p
+            terms = {}
+            for mu, c in skel[m].items():
+                full = [0] * n
+                for v, e in zip(order, mu):
+                    full[v] = e
+                for i, a in single.items():
+                    full[i] = a[m]
+                terms[tuple(full)] = c * undo % p
+            out.append(terms)
+        return out
 
     def stage(self, skel, vk: int, prev: list[int], size: int):
         """Add variable ``vk`` to the skeleton in the variables ``prev`` (Zippel's step, module docstring 3).
