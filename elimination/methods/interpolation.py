@@ -24,8 +24,9 @@ engine returns, at an integer point ``θ0``, ``λ(θ0) R(θ0)`` for some unknown
    ``t^e Σ r_m c_m / c_m0`` is a polynomial in ``t`` (tested by interpolating
    all points but two and predicting those two, more points added until it
    holds) exactly when ``c_m0`` is ``t^e`` times a factor free of ``t``. The
-   first ``m0`` (in the support's order) for which this holds on every line,
-   with exponents ``e_i``, gives the normalisation
+   candidates ``m0`` that pass on the first line go on to the next, and so
+   on; the first survivor (in the support's order), with exponents ``e_i``,
+   gives the normalisation
    ``g_m(θ) = c_m(θ) / c_m0(θ) · Π θ_i^e_i``: polynomials in ``θ`` when
    ``c_m0`` is a monomial in the parameters (the case of io-equations whose
    leading coefficient is a monomial; otherwise the method says so and stops).
@@ -106,6 +107,8 @@ PRIMES = _primes(8)
 LOW, HIGH = 2, 1000
 #: most points on one coordinate line (degree + normalising exponent + 3)
 LINE_POINTS = 80
+#: numbers of points above 8 at which a line is tested (each test costs O(points^3); about 15 % apart)
+TESTED_AT = frozenset(int(8 * 1.15 ** k) + 1 for k in range(1, 30))
 
 
 def rational_reconstruction(a: int, m: int) -> Fraction | None:
@@ -335,39 +338,43 @@ class _Zippel:
         r = [mix.randrange(1, p) for _ in range(size)]
         self.line_points: list[list[int]] = []
         self.m0, self.e, self.d = None, [0] * n, [0] * n
+        self.found: dict[int, dict[int, tuple[int, int]]] = {}
         candidates = list(range(size))
         for i in range(n):
             ts: list[int] = []
-            found = None
-            while found is None:
+            passing: dict[int, tuple[int, int]] = {}
+            while not passing:
                 self.clock.check("the degrees along a coordinate line")
                 ts.append(self.draw(avoid=set(ts) | {0}))
-                if len(ts) < 3:
+                if len(ts) < 3 or (len(ts) > 8 and len(ts) not in TESTED_AT):
                     continue
                 vecs = [self.values(self.anchor[:i] + (t,) + self.anchor[i + 1:]) for t in ts]
+                mixed = [sum(a * b for a, b in zip(r, v)) % p for v in vecs]
                 for m0 in candidates:
                     if any(v[m0] == 0 for v in vecs):
                         continue
-                    comb = [sum(a * b for a, b in zip(r, v)) * pow(v[m0], -1, p) % p for v in vecs]
+                    comb = [c * pow(v[m0], -1, p) % p for c, v in zip(mixed, vecs)]
                     for e in range(len(ts) - 2):
                         deg = _poly_test(ts, [c * pow(t, e, p) % p for c, t in zip(comb, ts)], p)
                         if deg is not None:
-                            found = (m0, e, deg)
+                            passing[m0] = (e, deg)
                             break
-                    if found:
-                        break
-                if found is None and len(ts) > LINE_POINTS:
-                    mono = self.monomial_text(candidates[0]) if len(candidates) == 1 else "any monomial"
+                if not passing and len(ts) > LINE_POINTS:
+                    mono = (f"the coefficient of {self.monomial_text(candidates[0])} is" if len(candidates) == 1
+                            else f"none of the {len(candidates)} coefficients left is")
                     raise EliminationError(
-                        f"the coefficient of {mono} is not a monomial in {self.params[i]} (after {len(ts)} points "
-                        f"on its line), which the normalisation needs", where=self.clock.what,
+                        f"{mono} a monomial in {self.params[i]} (after {len(ts)} points on its line), "
+                        "which the normalisation needs", where=self.clock.what,
                         fix="this model needs rational-function interpolation, which is not implemented; "
                         "try another --method")
-            m0, e, deg = found
-            candidates = [m0]
-            self.m0 = m0
-            self.e[i], self.d[i] = e, deg
+            # the candidates that passed on this line (all of them at this number of points) go on
+            candidates = [m0 for m0 in candidates if m0 in passing]
             self.line_points.append(ts)
+            for m0 in candidates:
+                self.found.setdefault(m0, {})[i] = passing[m0]
+        self.m0 = candidates[0]
+        for i in range(n):
+            self.e[i], self.d[i] = self.found[self.m0][i]
 
     def monomial_text(self, m: int) -> str:
         expo = self.oracle.support[m]

@@ -135,3 +135,25 @@ def test_rational_reconstruction():
     p = I.PRIMES[0] * I.PRIMES[1]
     for n, d in [(3, 7), (-12345, 678), (0, 1), (2 ** 40, 3)]:
         assert I.rational_reconstruction(n * pow(d, -1, p) % p, p) == I.Fraction(n, d)
+
+
+#: every coefficient of the relation (a + b) y' + (a b + 1) y - (a + 1) u is a binomial: no
+#: normalisation keeps them polynomial, and the method must say so rather than guess
+NO_MONOMIAL = """
+name: no_monomial
+states: [x]
+inputs: [u]
+outputs: {y: x}
+parameters: [a, b]
+equations:
+  e1: der(x) = ((a + 1)*u - (a*b + 1)*x)/(a + b)
+"""
+
+
+def test_no_monomial_coefficient_is_a_clear_error(monkeypatch):
+    monkeypatch.setattr(I, "LINE_POINTS", 12)
+    model = load_model(NO_MONOMIAL)
+    m = msos_of(model)[0]
+    p = EliminationProblem(model, m.name, tuple(m.equations), m.plan)
+    with pytest.raises(EliminationError, match=r"none of the 3 coefficients left is a monomial in a \(after 13 points"):
+        Interpolation().eliminate(p)
