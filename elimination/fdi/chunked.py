@@ -370,6 +370,33 @@ def evaluate_chunked(generator: ResidualGenerator, source: ChunkSource | Any, *,
                      noise=first.noise, noise_floored=first.noise_floored)
 
 
+def _reacting(folder, names, alarms, floors, spills, t_all, calibration) -> list[str]:
+    """:func:`~rpinn.elimination.fdi.isolation.reacting` on the spilled residuals: exact medians of
+    ``|z|`` after the first alarm (one more pass per non-alarmed ARR, only when some ARR alarmed)."""
+    from .isolation import REACT_MIN_SAMPLES, REACT_RATIO
+
+    firsts = [a.first_alarm for a in alarms.values() if a.first_alarm is not None]
+    if not firsts:
+        return []
+    t0, out = min(firsts), []
+    for i, k in enumerate(names):
+        base = calibration.thresholds[k].scale / 1.482602218505602
+        if alarms[k].alarm or not base > 0:
+            continue
+        sp, floor = spills[k], floors.get(k)
+        after = Spill(folder, f"react_{i}")
+        streams = zip(t_all.blocks(), sp["r"].blocks(),
+                      sp["scale"].blocks() if floor is not None else iter(lambda: None, 0), sp["valid"].blocks())
+        for t, r, sc, v in streams:
+            z = r if floor is None else r / np.maximum(np.where(np.isfinite(sc), sc, floor), floor)
+            sel = v.astype(bool) & (t >= t0)
+            after.append(np.abs(z[sel]))
+        after.close()
+        if after.n >= REACT_MIN_SAMPLES and median(after) > REACT_RATIO * base:
+            out.append(k)
+    return out
+
+
 def diagnose_chunked(generator: ResidualGenerator, source: ChunkSource | str, calibration: Calibration, *,
                      after: float | None = None, jump_times=None, chunk: int = CHUNK):
     """:func:`~rpinn.elimination.fdi.report.diagnose` of a record larger than memory, against ready
@@ -400,7 +427,7 @@ def diagnose_chunked(generator: ResidualGenerator, source: ChunkSource | str, ca
         if head.normalised != calibration.normalised:
             raise DataError("the calibration and the residuals differ in normalisation", where="calibration",
                             fix="calibrate and evaluate with the same ResidualGenerator settings")
-        alarms = {}
+        alarms, floors = {}, {}
         for k in names:
             if k not in calibration.thresholds:
                 raise DataError(f"no threshold for {k}", where="calibration",
@@ -410,6 +437,7 @@ def diagnose_chunked(generator: ResidualGenerator, source: ChunkSource | str, ca
             if head.normalised:
                 med = median(sp["ok"]) if sp["ok"].n else 0.0
                 floor = 0.25 * med if med > 0 else 1.0
+            floors[k] = floor
             thr, persist = calibration.thresholds[k].threshold, calibration.persistence
             first, peak, run, n_valid = None, -math.inf, 0, 0
             streams = zip(t_all.blocks(), sp["r"].blocks(),
@@ -433,8 +461,9 @@ def diagnose_chunked(generator: ResidualGenerator, source: ChunkSource | str, ca
             alarms[k] = Alarm(arr=k, alarm=first is not None, first_alarm=first, threshold=thr,
                               peak_ratio=peak / thr if peak > -math.inf else 0.0,
                               masked_fraction=float(1.0 - n_valid / source.n))
+        react = _reacting(folder, names, alarms, floors, spills, t_all, calibration)
     sig = FaultSignature.from_bundle(generator.bundle, names)
-    diag = isolate({k: v.alarm for k, v in alarms.items()}, sig)
+    diag = isolate({k: v.alarm for k, v in alarms.items()}, sig, react)
     summary = Residuals(t=np.empty(0), values={}, valid={}, jump_times=head.jump_times, jump_source=head.jump_source,
                         differentiator=head.differentiator, scale=None, noise=head.noise,
                         noise_floored=head.noise_floored)

@@ -13,7 +13,11 @@ from structural analysis). Under the single-fault assumption:
 
 The diagnosis is the set of explaining faults; when no column matches the
 pattern (e.g. one ARR missed a small fault) it falls back to the consistent
-faults and says so. Faults with equal columns cannot be told apart by these
+faults and says so. Before that fallback, the ARRs that did not alarm but
+*react* (given by the caller: :func:`reacting`, a persistent shift of the
+normalised residual after the first alarm, well above its fault-free level)
+are added to the pattern: the faults whose column equals, or else contains,
+alarmed + reacting ARRs are the diagnosis when they narrow the consistent set. Faults with equal columns cannot be told apart by these
 ARRs; that is reported for every fault of the diagnosis, never hidden.
 
 References
@@ -102,14 +106,44 @@ class Diagnosis:
     exact: bool
     not_isolable: dict[str, list[str]] = field(default_factory=dict)
     note: str = ""
+    #: ARRs that did not alarm but reacted (used only when no column matched the alarms)
+    reacting: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         return {"alarmed": self.alarmed, "diagnosis": self.diagnosis, "consistent": self.consistent,
-                "exact_match": self.exact, "not_isolable": self.not_isolable, "note": self.note}
+                "exact_match": self.exact, "not_isolable": self.not_isolable, "note": self.note,
+                "reacting": self.reacting}
 
 
-def isolate(alarms: Mapping[str, bool], signature: FaultSignature) -> Diagnosis:
-    """Single-fault diagnosis of an alarm pattern (ARR name -> alarmed?)."""
+#: A non-alarmed ARR *reacts* when the median of its |r / sigma_r| after the first alarm exceeds this
+#: many times its fault-free median (``Threshold.scale`` / 1.4826): a persistent shift, not a peak.
+REACT_RATIO = 3.0
+#: Fewest valid samples after the first alarm for the median.
+REACT_MIN_SAMPLES = 50
+
+
+def reacting(statistics: Mapping[str, Any], valid: Mapping[str, Any], t: Any, first_alarm: float | None,
+             fault_free_median: Mapping[str, float]) -> list[str]:
+    """ARRs whose median ``|z|`` over the valid samples after ``first_alarm`` exceeds :data:`REACT_RATIO`
+    times their fault-free median (ARRs without enough samples or without a positive median are left out)."""
+    import numpy as np
+
+    if first_alarm is None:
+        return []
+    after = np.asarray(t) >= first_alarm
+    out = []
+    for name, z in statistics.items():
+        base = float(fault_free_median.get(name, 0.0))
+        sel = np.asarray(valid[name]) & after
+        if base > 0 and np.count_nonzero(sel) >= REACT_MIN_SAMPLES:
+            if float(np.median(np.abs(np.asarray(z)[sel]))) > REACT_RATIO * base:
+                out.append(name)
+    return out
+
+
+def isolate(alarms: Mapping[str, bool], signature: FaultSignature, react: Iterable[str] = ()) -> Diagnosis:
+    """Single-fault diagnosis of an alarm pattern (ARR name -> alarmed?); ``react``: non-alarmed ARRs
+    that reacted (:func:`reacting`), used only when no column equals the alarm pattern."""
     alarmed = [a for a in signature.arrs if alarms.get(a, False)]
     pattern = frozenset(alarmed)
     if not alarmed:
@@ -119,8 +153,23 @@ def isolate(alarms: Mapping[str, bool], signature: FaultSignature) -> Diagnosis:
                             if signature.undetectable() else ""))
     exact = [f for f in signature.faults if signature.sensitive[f] == pattern]
     consistent = [f for f in signature.faults if pattern <= signature.sensitive[f]]
+    react_used: list[str] = []
+    weak = [a for a in signature.arrs if a in set(react) and a not in pattern]
+    if not exact and consistent and weak:
+        wider = pattern | frozenset(weak)
+        exact2 = [f for f in signature.faults if signature.sensitive[f] == wider]
+        cons2 = [f for f in signature.faults if wider <= signature.sensitive[f]]
+        narrowed = exact2 or cons2
+        if narrowed and len(narrowed) < len(consistent):
+            react_used = weak
     if exact:
         diag, note = exact, "the alarm pattern matches these faults' signatures"
+    elif react_used:
+        diag = narrowed
+        note = ("no fault signature equals the alarm pattern; with the ARRs that did not alarm but react ("
+                + ", ".join(react_used) + f": median |r / sigma_r| after the first alarm above {REACT_RATIO:g} x its "
+                "fault-free median) the pattern " + ("matches" if exact2 else "is contained in")
+                + " these faults' signatures; consistent with the alarms alone: " + ", ".join(consistent))
     elif consistent:
         diag = consistent
         note = ("no fault signature equals the alarm pattern; listing the faults every alarmed ARR is "
@@ -132,4 +181,4 @@ def isolate(alarms: Mapping[str, bool], signature: FaultSignature) -> Diagnosis:
     if not_iso:
         note += "; " + "; ".join(f"{f} cannot be isolated from {', '.join(g)}" for f, g in not_iso.items())
     return Diagnosis(alarmed=alarmed, diagnosis=diag, consistent=consistent, exact=bool(exact),
-                     not_isolable=not_iso, note=note)
+                     not_isolable=not_iso, note=note, reacting=react_used)

@@ -17,7 +17,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..arr import DataError
-from .isolation import Diagnosis, FaultSignature, isolate
+from .isolation import Diagnosis, FaultSignature, isolate, reacting
 from .residuals import ResidualGenerator, Residuals
 from .thresholds import MARGIN, PERSISTENCE, QUANTILE, Alarm, Calibration, calibrate, detect
 
@@ -379,7 +379,11 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
             cal = _with_model(cal, same, model, record, rule)
     alarms = detect(res, cal, after=after)
     sig = FaultSignature.from_bundle(generator.bundle, generator.names)
-    diag = isolate({k: v.alarm for k, v in alarms.items()}, sig)
+    firsts = [a.first_alarm for a in alarms.values() if a.first_alarm is not None]
+    react = reacting({k: res.statistic(k) for k in res.names if not alarms[k].alarm},
+                     res.valid, res.t, min(firsts) if firsts else None,
+                     {k: th.scale / 1.482602218505602 for k, th in cal.thresholds.items()}) if firsts else []
+    diag = isolate({k: v.alarm for k, v in alarms.items()}, sig, react)
     return FdiReport(alarms=alarms, diagnosis=diag, calibration=cal, signature=sig, residuals=res,
                      parameters=dict(generator.parameters), checked_after=after, notes=notes)
 

@@ -80,3 +80,35 @@ def test_every_fault_is_in_the_diagnosis_of_its_own_signature(data):
             assert set(d.not_isolable.get(f, [])) == {g for g in faults if g != f and sig.sensitive[g] == sig.sensitive[f]}
         else:
             assert d.diagnosis == [] and f in d.note
+
+
+def test_a_reacting_arr_narrows_an_inexact_pattern(signature):
+    """{ARR1} alone alarms (no column equals it: f1, f2, f4, f5 are consistent). ARR2 did not alarm but
+    reacts: {ARR1, ARR2} is f1's column. An exact match is never changed by reactions."""
+    alarms = {"ARR1": True, "ARR2": False, "ARR3": False}
+    d = isolate(alarms, signature, react=["ARR2"])
+    assert d.diagnosis == ["f1"] and not d.exact and d.reacting == ["ARR2"]
+    assert d.consistent == ["f1", "f2", "f4", "f5"] and "react (ARR2" in d.note
+    # ARR2 and ARR3 react: contained in the columns of f4 and f5 only
+    assert isolate(alarms, signature, react=["ARR2", "ARR3"]).diagnosis == ["f4", "f5"]
+    exact = isolate({"ARR1": True, "ARR2": True, "ARR3": False}, signature, react=["ARR3"])
+    assert exact.diagnosis == ["f1"] and exact.exact and exact.reacting == []
+
+
+def test_reacting_is_a_persistent_shift_not_a_peak():
+    import numpy as np
+
+    from rpinn.elimination.fdi.isolation import reacting
+
+    rng = np.random.default_rng(0)
+    n = 2000
+    t = np.arange(n) * 0.01
+    noise = {k: rng.standard_normal(n) for k in ("shift", "peak", "quiet")}
+    z = {"shift": noise["shift"] + np.where(t >= 10, 3.0, 0.0),            # 3 sigma from t = 10 on
+         "peak": noise["peak"] + np.where((t >= 10) & (t < 10.2), 50.0, 0.0),  # a 20-sample spike
+         "quiet": noise["quiet"]}
+    valid = {k: np.ones(n, dtype=bool) for k in z}
+    med = {k: 0.674 for k in z}                                             # median |N(0, 1)|
+    assert reacting(z, valid, t, 10.0, med) == ["shift"]
+    assert reacting(z, valid, t, None, med) == []
+    assert reacting(z, {k: t < 10.3 for k in z}, t, 10.0, med) == []       # too few samples after
