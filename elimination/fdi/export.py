@@ -84,13 +84,22 @@ def _window(t, jump_times, group):
     return DIFFERENTIATOR["window"] or default_window(t, jump_times, group["degree"], order)
 
 
+def _jumps(t, cols, given):
+    """Input jumps (``given``, or detected in the inputs), and steps detected in the outputs the model
+    lets jump (STEP_OUTPUTS), as the library's ResidualGenerator does."""
+    jumps = (sorted(float(j) for j in given) if given is not None
+             else sorted({j for u in INPUTS for j in detect_jumps(t, cols[u])}))
+    steps = sorted({j for y in STEP_OUTPUTS for j in detect_jumps(t, cols[y])} - set(jumps))
+    return sorted(set(jumps) | set(steps)) if steps else jumps
+
+
 def estimate_jets(t, signals, arr):
     """Jets ARR ``arr`` needs, by the exported Savitzky-Golay differentiator."""
     if DIFFERENTIATOR is None:
         raise ValueError("exported without a differentiator: estimate the jets yourself and call evaluate()")
     t, cols = _check(t, signals)
     group = next(g for g in GROUPS if arr in g["arrs"])
-    jump_times = sorted({j for u in INPUTS for j in detect_jumps(t, cols[u])})
+    jump_times = _jumps(t, cols, None)
     window = _window(t, jump_times, group)
     if len(t) < window:
         raise ValueError(f"record has {len(t)} samples, fewer than the window of {window}")
@@ -107,8 +116,7 @@ def residuals(t, signals, jump_times=None):
     if DIFFERENTIATOR is None:
         raise ValueError("exported without a differentiator: estimate the jets yourself and call evaluate()")
     t, cols = _check(t, signals)
-    if jump_times is None:
-        jump_times = sorted({j for u in INPUTS for j in detect_jumps(t, cols[u])})
+    jump_times = _jumps(t, cols, jump_times)
     sigmas = {x: noise_level(cols[x], t)[0] for x in ORDERS} if NORMALISE else None
     values, valid, statistic = {}, {}, {}
     for group in GROUPS:
@@ -213,6 +221,7 @@ def export_python(generator: ResidualGenerator, calibration: Calibration | None 
             f"SYSTEM = {b.system!r}",
             f"ARRS = {list(generator.names)!r}",
             f"INPUTS = {list(generator.inputs)!r}",
+            f"STEP_OUTPUTS = {list(generator.measured) if generator.output_steps else []!r}",
             f"ORDERS = {dict(generator.orders)!r}",
             f"PARAMETERS = {dict(generator.parameters)!r}",
             f"DIFFERENTIATOR = {dspec!r}",

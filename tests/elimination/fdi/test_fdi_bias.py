@@ -102,3 +102,21 @@ def test_a_bias_dominated_window_is_halved(monkeypatch):
     from rpinn.elimination.fdi.differentiators import SavitzkyGolay
     fixed = ResidualGenerator(lag_bundle(), differentiator=SavitzkyGolay(401))
     assert diagnose(fixed, faulty, nominal).residuals.differentiator["window"] == 401
+
+
+def test_the_exported_module_masks_the_same_output_steps(tmp_path):
+    import importlib.util
+
+    from rpinn.elimination.fdi import export_python
+
+    gen = ResidualGenerator(tank_bundle())
+    path = tmp_path / "tank_fdi.py"
+    path.write_text(export_python(gen))
+    spec = importlib.util.spec_from_file_location("tank_fdi", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rec = tank_record(3)
+    values, valid, statistic = mod.residuals(rec["t"], rec["signals"])
+    res = gen.evaluate(rec)
+    assert np.array_equal(valid["ARR1"], res.valid["ARR1"]) and not valid["ARR1"][np.searchsorted(rec["t"], 5.0)]
+    np.testing.assert_array_equal(statistic["ARR1"], res.statistic("ARR1"))
