@@ -11,9 +11,11 @@ from rpinn.elimination.methods import REGISTRY, Budget
 @click.command()
 @click.argument("system")
 @click.option("--method", type=click.Choice(["auto", *sorted(REGISTRY)]), default="auto", show_default=True,
-              help="Elimination method. auto: per MSO (and for --whole-model) try the methods in turn, in an "
-                   "order chosen from a cost estimate, each with a share of the time budget; every ARR says "
-                   "which method gave it. A method name runs that method alone.")
+              help="Elimination method. auto: per MSO (and for --whole-model) try the methods in turn (all but "
+                   "interpolation), in an order chosen from a cost estimate, each with a share of the time "
+                   "budget; every ARR says which method gave it. A method name runs that method alone; "
+                   "interpolation (per MSO) runs derivation at specialised parameter points and interpolates "
+                   "the coefficients.")
 @click.option("--mso", "msos", multiple=True, metavar="NAME",
               help="Only this MSO (repeatable); names as in `rpinn structure`.")
 @click.option("--whole-model", is_flag=True, help="Input-output equations of the whole model (no MSO split).")

@@ -131,4 +131,4 @@ def test_auto_is_the_default_and_each_arr_names_its_method():
 
 def test_help_lists_auto():
     r = run("--help")
-    assert "[auto|derivation|groebner|ritt]" in r.output and "default: auto" in r.output
+    assert "[auto|derivation|groebner|interpolation|ritt]" in r.output and "default: auto" in r.output
