@@ -157,3 +157,12 @@ def test_no_monomial_coefficient_is_a_clear_error(monkeypatch):
     p = EliminationProblem(model, m.name, tuple(m.equations), m.plan)
     with pytest.raises(EliminationError, match=r"none of the 3 coefficients left is a monomial in a \(after 13 points"):
         Interpolation().eliminate(p)
+
+
+def test_derive_records_the_method_and_its_engine():
+    from rpinn.elimination.derive import derive
+    model = load("two_compartment")
+    bundle = derive(model, "interpolation")
+    assert bundle.provenance["method"] == "interpolation"
+    assert bundle.provenance["options"]["engine"] == "derivation"
+    assert [a.expr for a in bundle.arrs] == [a.expr for a in derive(model, "derivation").arrs]
