@@ -13,7 +13,8 @@ Algorithm
    other equation ``q`` that contains it: ``q <- res_x(q, p)``. Pivots are
    chosen greedily: first one linear in ``x`` with a leading coefficient
    free of jets (plain substitution), then any linear one, then a
-   non-linear one (lowest degree); ties by causal rank, then fewest
+   non-linear one (lowest degree); ties by the cost of the step (the
+   monomial products of its resultants), then causal rank, then fewest
    equations touched. When ``p = a*x + b`` is linear in ``x`` the resultant
    *is* substitution of ``x = -b/a`` followed by clearing the denominator
    (``res_x(q, p) = ± a^deg q * q(-b/a)``). When ``x`` enters only
@@ -21,9 +22,12 @@ Algorithm
    eliminates it without choosing a root: it is the product of ``q`` over all
    roots of ``p``, so the relation holds on every branch of the state space.
    ``sympy.solve`` is never used to pick a branch.
-4. After a step that was not a plain substitution, factors of the new
-   equation that do not vanish on sampled trajectories (or are free of jets)
-   are dropped (:class:`Pruner`), which keeps later resultants small.
+4. After every step the content of the new equation over the parameters
+   and constants is divided out
+   (:func:`~.factors.without_coefficient_content`); after a step that was
+   not a plain substitution, factors of the new equation that do not vanish
+   on sampled trajectories (or are free of jets) are dropped as well
+   (:class:`Pruner`). Both keep later resultants small.
 5. What is left of the residual equation is free of unknowns; its essential
    factor (:mod:`.factors`) in canonical form is the ARR.
 
