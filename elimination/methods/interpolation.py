@@ -214,7 +214,11 @@ class _Oracle:
                                   "--method")
         left = self.clock.remaining()
         sub = Budget(seconds=max(left, 0.0), max_order=self.budget.max_order, max_terms=self.budget.max_terms)
-        rels = self.engine.eliminate(self.specialised(theta), sub)
+        try:
+            rels = self.engine.eliminate(self.specialised(theta), sub)
+        except EliminationError as exc:  # the engine's own message, placed under this method
+            raise type(exc)(exc.what, file=exc.file, where=f"{self.clock.what} (its engine {exc.where}, "
+                            f"specialised point {len(self.cache) + 1})", fix=exc.fix) from None
         return rels[0]
 
     def __call__(self, theta: tuple[int, ...]) -> list[int]:

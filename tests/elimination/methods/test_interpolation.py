@@ -166,3 +166,9 @@ def test_derive_records_the_method_and_its_engine():
     assert bundle.provenance["method"] == "interpolation"
     assert bundle.provenance["options"]["engine"] == "derivation"
     assert [a.expr for a in bundle.arrs] == [a.expr for a in derive(model, "derivation").arrs]
+
+
+def test_an_engine_failure_names_the_engine_and_keeps_its_class():
+    with pytest.raises(BudgetExceededError, match=r"interpolation on MSO1 \(its engine derivation on MSO1, "
+                       r"specialised point 1\): expression size budget exceeded"):
+        Interpolation().eliminate(problem("two_compartment"), Budget(max_terms=3))
