@@ -20,6 +20,10 @@ A positive step that drives the model out of its valid region is tried with the 
 
     .venv/bin/python bench/fdi_zoo.py                          # every model, 10 seeds (slow)
     .venv/bin/python bench/fdi_zoo.py --models cstr_arrhenius --seeds 3 --configs base
+    .venv/bin/python bench/fdi_zoo.py --explain --models three_tank --configs base   # physics or default?
+
+``--explain`` prints, per fault and ARR, the fault's effect on the normalised residual against the
+threshold (:func:`explain`; docs/fdi.md, "Model by model").
 """
 from __future__ import annotations
 
