@@ -24,3 +24,17 @@ def test_a_polynomial_without_content_is_unchanged_and_jets_are_never_divided_ou
     only_params = RING.from_sympy(sp.expand((k4 + k5) ** 2 * k1))
     assert without_coefficient_content(RING, only_params, JETS) == only_params
 
+
+
+def test_derivation_takes_the_cheaper_of_two_linear_pivots_before_the_causal_order():
+    # p is linear in v and in x, both with a leading coefficient that depends on jets; q is cubic
+    # in v but linear in x: eliminating x first forms len(p)*len(q) products, v first len(p)^3*len(q)
+    from rpinn.elimination.methods.derivation import Derivation
+
+    v, xx, s = sp.symbols("v xx s")
+    ring = Ring([v, xx, s])
+    p = ring.from_sympy((xx + s) * v + xx * s + 1)
+    q = ring.from_sympy(v**3 + s * xx + s**2)
+    rank = {(0, "v"): 0, (0, "xx"): 1, (1, "v"): 2, (1, "xx"): 3}   # the causal order prefers v
+    chosen, pivot = Derivation._choose(ring, [p, q], {0, 1}, [v, xx], rank, {0, 1, 2})
+    assert (chosen, pivot) == (xx, 0)
