@@ -239,7 +239,7 @@ def run_model(name, seeds):
     truth = quantities(model, model.true_parameters())
     row = {"model": name,
            "quantities": {q: {"true": v, "rpinn": [], "rpinn_stage": [], "baseline": []} for q, v in truth.items()},
-           "rpinn_seconds": [], "baseline_seconds": [], "flagged_non_identifiable": [], "entry": None,
+           "rpinn_seconds": [], "rpinn_cpu_seconds": [], "baseline_seconds": [], "flagged_non_identifiable": [], "entry": None,
            "reported": [], "started_from": [], "refinement_rms": [], "warnings": [],
            "non_identifiable_literature": list(LITERATURE.get(name, {}).get("non_identifiable", ())),
            "errors": []}
@@ -247,9 +247,10 @@ def run_model(name, seeds):
         data = simulate(model, seed=seed, snr_db=SNR_DB)
         clean = data.clean
         try:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res, row["entry"] = rpinn_fit(model, data, seed)
             row["rpinn_seconds"].append(time.perf_counter() - t0)
+            row["rpinn_cpu_seconds"].append(time.process_time() - c0)
             est = dict(res.estimates)
             stage = dict(getattr(res, "rpinn_estimates", None) or est)
             row["reported"].append(getattr(res, "reported", "rpinn"))
@@ -272,7 +273,8 @@ def run_model(name, seeds):
         for method, e in (("rpinn", est), ("rpinn_stage", stage), ("baseline", base)):
             for q, v in quantities(model, e).items():
                 row["quantities"][q][method].append(rel(v, truth[q]))
-        print(f"  {name} seed {seed}: rpinn {fmt_est(est)} | baseline {fmt_est(base)}", flush=True)
+        cpu = f" ({row['rpinn_seconds'][-1]:.1f} s, {row['rpinn_cpu_seconds'][-1]:.1f} CPU s)" if est else ""
+        print(f"  {name} seed {seed}: rpinn {fmt_est(est)}{cpu} | baseline {fmt_est(base)}", flush=True)
     return row
 
 
@@ -290,7 +292,8 @@ def pct(xs, how):
 
 def print_row(row):
     secs = lambda xs: f"{np.mean(xs):.1f}" if xs else "-"  # noqa: E731
-    print(f"\n### {row['model']}  (rpinn via {row['entry']}: {secs(row['rpinn_seconds'])} s/fit; "
+    print(f"\n### {row['model']}  (rpinn via {row['entry']}: {secs(row['rpinn_seconds'])} s/fit, "
+          f"{secs(row['rpinn_cpu_seconds'])} CPU s/fit; "
           f"baseline: {secs(row['baseline_seconds'])} s/fit; ratio "
           f"{(np.mean(row['rpinn_seconds']) / np.mean(row['baseline_seconds'])) if row['rpinn_seconds'] and row['baseline_seconds'] else float('nan'):.2f})")
     print(f"{'quantity':10s} {'true':>10s} {'rpinn mean%':>12s} {'rpinn max%':>11s} {'R-PINN stage max%':>18s} "

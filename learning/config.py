@@ -54,6 +54,9 @@ class FitConfig:
     jump_margin : seconds after each input jump without residual collocation
     tol, patience : early stop when the relative change of the epoch loss stays below ``tol``
         for ``patience`` epochs
+    param_tol : R-PINN joint stages: stop when every parameter estimate has stayed within
+        ``param_tol`` of its size (the larger of the estimate and its guess) over the last
+        ``patience`` epochs (0: never; the paper's recipe has 0)
     max_seconds : training time budget (stops training, not an error)
     seed, device, threads : determinism and hardware (``threads``: torch intra-op threads)
     balance : multiplies the target of the balanced ARR scaling (``MSE_r = balance * MSE_y`` at the start
@@ -89,6 +92,7 @@ class FitConfig:
     jump_margin: float = 0.0
     tol: float = 1e-9
     patience: int = 10
+    param_tol: float = 1e-4
     max_seconds: float = 600.0
     seed: int = 0
     device: str = "cpu"
@@ -120,7 +124,7 @@ class FitConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, typ):
                 bad(name, f"{name} = {v!r} is not an integer", f"give a whole number for {name}")
-        for name in ("lr", "w_y", "w_r", "w_c", "jump_margin", "tol", "max_seconds", "balance"):
+        for name in ("lr", "w_y", "w_r", "w_c", "jump_margin", "tol", "param_tol", "max_seconds", "balance"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 bad(name, f"{name} = {v!r} is not a finite number", f"give a finite number for {name}")
@@ -136,6 +140,8 @@ class FitConfig:
             bad("max_features", f"max_features = {self.max_features!r}", "use a positive integer or None")
         if self.w_c < 0:
             bad("w_c", f"w_c = {self.w_c} is negative", "use 0 or more")
+        if self.param_tol < 0:
+            bad("param_tol", f"param_tol = {self.param_tol} is negative", "use 0 (off) or a small positive number, e.g. 1e-4")
         if self.arr_scale not in ("balanced", "data", "none"):
             bad("arr_scale", f"unknown ARR scaling {self.arr_scale!r}", "use balanced, data or none")
         for name in ("warmup_epochs", "warmup_lbfgs", "epochs", "lbfgs_iters"):
@@ -210,7 +216,7 @@ def paper(**overrides) -> FitConfig:
     """
     base = dict(hidden=PAPER_HIDDEN, segments=False, time_only=False, warmup_epochs=0, warmup_lbfgs=0,
                 epochs=1000, batch_size=200, batches_per_epoch=500, lr=1e-3, lbfgs_iters=0, w_y=0.5, w_r=0.5,
-                residual="square_of_sum", arr_scale="none", varpro=False, tol=1e-6, patience=1,
+                residual="square_of_sum", arr_scale="none", varpro=False, tol=1e-6, patience=1, param_tol=0.0,
                 dtype="float32", paper=True)
     base.update(overrides)
     return replace(FitConfig(), **base)

@@ -207,9 +207,12 @@ def fit_rpinn(bundle, data, config, device, dtype, progress):
         if joins.active:
             joins.set_scales(jets, full.wd)
         # 3. joint training
+        # (and a stop when the estimates have converged: the rest would polish the networks only)
+        guesses = {n: float(loss_r.guess[n]) for n in names}
         trainer.adam("joint", lambda g: joint(lay.batch(*lay.sample(config.batch_size, g))), config.epochs,
-                     batches, config.lr, gen, config.tol, config.patience)
-        trainer.lbfgs("joint L-BFGS", lambda: joint(full), config.lbfgs_iters, config.tol, config.patience)
+                     batches, config.lr, gen, config.tol, config.patience, param_tol=config.param_tol, scales=guesses)
+        trainer.lbfgs("joint L-BFGS", lambda: joint(full), config.lbfgs_iters, config.tol, config.patience,
+                      param_tol=config.param_tol, scales=guesses)
         if use_varpro:
             jets, d = jets_at(full)
             pars.values = loss_r.solve(jets, full.wc, jumps=jumps_at(full, d))
@@ -256,7 +259,8 @@ def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay,
                "windows": list(lay.series.windows),
                "arr_evaluation": "monomial basis" if loss_r.poly is not None else "closures",
                "jump_conditions": len(jc.bounds) if jc is not None else 0,
-               "jump_times": list(lay.series.jumps), "system": bundle.system, "stopped": trainer.stopped}
+               "jump_times": list(lay.series.jumps), "system": bundle.system, "stopped": trainer.stopped,
+               "parameters_converged": trainer.converged}
     return FitResult(method="rpinn", estimates=estimates,
                      true={p["name"]: p.get("true") for p in bundle.parameters},
                      seconds=time.perf_counter() - t_start, epochs=trainer.epoch, history=history,

@@ -2,7 +2,8 @@
 
 Adam on mini-batches, then full-batch L-BFGS (strong Wolfe line search);
 early stop when the epoch loss plateaus (relative change below ``tol`` for
-``patience`` epochs); a NaN/inf loss or a loss ``DIVERGE`` times above the best
+``patience`` epochs) or, in a stage given ``param_tol``, when the parameter estimates have
+converged (:meth:`Trainer.converged_params`); a NaN/inf loss or a loss ``DIVERGE`` times above the best
 one of the same stage stops training with a :class:`TrainingError` whose ``result`` attribute is
 filled by the caller from the last good state (restored in place).
 """
@@ -44,6 +45,7 @@ class Trainer:
         self.best = math.inf
         self.t0 = time.perf_counter()
         self.stopped = None
+        self.converged = None       # "STAGE, epoch N" when a stage stopped on converged parameters
         self._snapshot()
 
     # -- state -----------------------------------------------------------------
@@ -91,6 +93,30 @@ class Trainer:
         recent = losses[-(patience + 1):]
         return all(abs(b - a) <= tol * max(abs(a), 1e-300) for a, b in zip(recent[:-1], recent[1:]))
 
+    def converged_params(self, reports: list[dict], tol: float, patience: int,
+                         scales: dict | None = None) -> bool:
+        """True when over the last ``patience`` epochs (``reports``: the estimates after each epoch)
+        every parameter stayed within ``tol`` of its size: ``max - min <= tol * max(|last|, scale)``,
+        ``scale`` its guess (so that an estimate near 0 is judged on the parameter's scale). A stage
+        with no parameters, or ``tol <= 0``, never converges this way."""
+        if tol <= 0 or len(reports) <= patience or not reports[-1]:
+            return False
+        recent = reports[-(patience + 1):]
+        for k, last in recent[-1].items():
+            vals = [r.get(k) for r in recent]
+            if any(v is None or not math.isfinite(v) for v in vals):
+                return False
+            size = max(abs(last), abs((scales or {}).get(k) or 0.0))
+            if max(vals) - min(vals) > tol * size or size == 0.0:
+                return False
+        return True
+
+    def _stop_converged(self, stage: str, reports: list[dict], tol: float, patience: int, scales) -> bool:
+        if self.converged_params(reports, tol, patience, scales):
+            self.converged = f"{stage}, epoch {self.epoch}"
+            return True
+        return False
+
     def _out_of_time(self) -> bool:
         if time.perf_counter() > self.deadline:
             self.stopped = "time budget"
@@ -99,13 +125,16 @@ class Trainer:
 
     # -- stages ----------------------------------------------------------------
     def adam(self, stage: str, batch_loss: Callable[[torch.Generator], tuple], epochs: int, batches: int,
-             lr: float, generator: torch.Generator, tol: float, patience: int, params=None):
-        """``batch_loss(generator) -> (loss tensor, {part: float})`` on a fresh random mini-batch."""
+             lr: float, generator: torch.Generator, tol: float, patience: int, params=None,
+             param_tol: float = 0.0, scales: dict | None = None):
+        """``batch_loss(generator) -> (loss tensor, {part: float})`` on a fresh random mini-batch;
+        ``param_tol`` > 0 also stops when the estimates have converged (:meth:`converged_params`,
+        ``scales`` their guesses)."""
         if epochs <= 0 or self._out_of_time():
             return
         opt = torch.optim.Adam(params if params is not None else self.params, lr=lr)
         self.best = math.inf          # divergence is judged within a stage (the loss changes meaning between stages)
-        losses = []
+        losses, reports = [], []
         for _ in range(epochs):
             total, parts_sum = 0.0, {}
             for _ in range(batches):
@@ -122,12 +151,15 @@ class Trainer:
             mean = total / batches
             self._record(stage, mean, {k: v / batches for k, v in parts_sum.items()})
             losses.append(mean)
-            if self._plateau(losses, tol, patience) or self._out_of_time():
+            reports.append(self.report())
+            if (self._plateau(losses, tol, patience) or self._stop_converged(stage, reports, param_tol, patience, scales)
+                    or self._out_of_time()):
                 break
 
     def lbfgs(self, stage: str, full_loss: Callable[[], tuple], iters: int, tol: float, patience: int,
-              params=None, per_epoch: int = 25):
-        """Full-batch L-BFGS; one recorded epoch per ``per_epoch`` iterations."""
+              params=None, per_epoch: int = 25, param_tol: float = 0.0, scales: dict | None = None):
+        """Full-batch L-BFGS; one recorded epoch per ``per_epoch`` iterations (``param_tol``,
+        ``scales``: as in :meth:`adam`)."""
         if iters <= 0 or self._out_of_time():
             return
         opt = torch.optim.LBFGS(params if params is not None else self.params, lr=1.0, max_iter=per_epoch,
@@ -153,12 +185,14 @@ class Trainer:
             last["loss"], last["parts"] = loss, parts
             return loss
 
-        losses = []
+        losses, reports = [], []
         for _ in range(max(1, iters // per_epoch)):
             opt.step(closure)
             self.project()
             loss, parts = full_loss()
             self._record(stage, float(loss.detach()), parts)
             losses.append(float(loss.detach()))
-            if self._plateau(losses, tol, patience) or self._out_of_time():
+            reports.append(self.report())
+            if (self._plateau(losses, tol, patience) or self._stop_converged(stage, reports, param_tol, patience, scales)
+                    or self._out_of_time()):
                 break

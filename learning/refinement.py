@@ -15,8 +15,9 @@ with only the initial state fitted, against the refined cost); the result keeps
 both and says which and why. Which start: the R-PINN estimates first; when their refinement
 stays above the noise, the starts of :func:`candidates` (the same estimates by horizon
 continuation, then the model's guesses) until one reaches the noise level, the lowest output error
-winning. A *model-mismatch* warning is raised when the
-reported fit leaves output residuals well above the data's noise level
+winning. A *far* R-PINN start (its simulated outputs, with the initial state fitted, miss the data
+by more than :data:`FAR` of the outputs' spread) goes to the horizon continuation first. A
+*model-mismatch* warning is raised when the reported fit leaves output residuals well above the data's noise level
 (:data:`MISMATCH_RMS` noise standard deviations).
 
 Identifiability comes from the bundle (``bundle.identifiability``, computed by
@@ -48,11 +49,23 @@ TOTAL_BUDGET = 2.0
 """All the refinement's solves together stop after this many times its ``seconds`` (each solve
 has ``seconds`` at most)."""
 
+BASE_SHARE = 0.1
+"""The fit of the initial state alone at the R-PINN estimates (the reference output error) gets this
+share of ``seconds``: from a good start it converges in a fraction of a second; from a far one it
+is only needed to tell that the start is far."""
+
+FAR = 0.1
+"""A start is *far* when, with only its initial state fitted, some output's residual RMS exceeds this
+fraction of that output's standard deviation over the record (a response out of phase misses by
+about its whole spread, 1.0; 0.1 is 32 noise levels on duffing and two_mass_spring at 50 dB). From a
+far start the whole-record fit of an oscillating or slowly integrating response tends to end in a local minimum,
+so the horizon continuation is tried first."""
+
 RPINN_START = "the R-PINN estimates"
 GUESS_START = "the model's guesses"
 
-__all__ = ["REFINE_MODES", "MISMATCH_RMS", "POOR", "TOTAL_BUDGET", "annotate", "candidates", "combine",
-           "data_warnings", "refine", "evaluate"]
+__all__ = ["REFINE_MODES", "MISMATCH_RMS", "POOR", "TOTAL_BUDGET", "BASE_SHARE", "FAR", "annotate", "candidates",
+           "combine", "data_warnings", "far_start", "refine", "evaluate"]
 
 
 def evaluate(node: dict, values: Mapping[str, float]) -> float:
@@ -82,8 +95,10 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
     outside the basin), the other starts of :func:`candidates` are tried in order until one
     explains the data to the noise level; the lowest output error wins and
     ``refinement.started_from`` says which and ``refinement.attempts`` lists what each start
-    reached. ``seconds`` (CPU seconds) bounds each solve; all of them together stop after
-    :data:`TOTAL_BUDGET` times ``seconds``."""
+    reached. A far R-PINN start (:func:`far_start`) tries its horizon continuation before its
+    whole-record fit (``refinement.far_start``). ``seconds`` (CPU seconds) bounds each solve
+    (:data:`BASE_SHARE` of it the reference fit of the initial state alone); all of them together
+    stop after :data:`TOTAL_BUDGET` times ``seconds``."""
     result.rpinn_estimates = dict(result.estimates)
     if mode == "none":
         result.reported, result.reason = "rpinn", "refinement switched off (refine = none)"
@@ -99,21 +114,20 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
     deadline = time.process_time() + TOTAL_BUDGET * seconds     # CPU seconds, as each solve's budget
     tried = []
     try:
-        base = source.refine(data, start, free=(), seconds=seconds / 3)
-        ref = source.refine(data, start, seconds=seconds)
-        origin = RPINN_START
-        tried.append(_attempt(origin, ref))
-        done = [(start, False)]
-        for label, values, continued in candidates(start, guesses)[1:]:
+        base = source.refine(data, start, free=(), seconds=seconds * BASE_SHARE)
+        far = far_start(base, data)
+        ref, origin, done = None, None, []
+        for label, values, continued in candidates(start, guesses, far=far):
             left = deadline - time.process_time()
-            if _worst(ref.rms) <= MISMATCH_RMS or left <= 0:
+            if ref is not None and (_worst(ref.rms) <= MISMATCH_RMS or left <= 0):
                 break
             if (values, continued) in done:       # guesses equal to the R-PINN estimates: tried already
                 continue
             done.append((values, continued))
-            alt = source.refine(data, values, seconds=min(seconds, left), continuation=continued)
+            alt = source.refine(data, values, seconds=seconds if ref is None else min(seconds, left),
+                                continuation=continued)
             tried.append(_attempt(label, alt))
-            if math.isfinite(alt.cost) and (not math.isfinite(ref.cost) or alt.cost < ref.cost):
+            if ref is None or (math.isfinite(alt.cost) and (not math.isfinite(ref.cost) or alt.cost < ref.cost)):
                 ref, origin = alt, label
     except RpinnError as exc:
         result.reported = "rpinn"
@@ -123,6 +137,7 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
     info = ref.to_dict()
     info["started_from"] = origin
     info["attempts"] = tried
+    info["far_start"] = far
     info["rpinn_cost"], info["rpinn_rms"] = _clean(base.cost), {k: _clean(v) for k, v in base.rms.items()}
     result.refinement = info
     better = math.isfinite(ref.cost) and (not math.isfinite(base.cost) or ref.cost <= base.cost)
@@ -134,8 +149,9 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
         result.reported = "output-error"
         result.reason = (f"the refined fit explains the data better: output RMS {_fmt_rms(base.rms)} -> "
                          f"{_fmt_rms(ref.rms)} noise levels" + ("" if ref.success else f" ({ref.message})")
-                         + ("" if origin == RPINN_START else f"; refined from {origin} (from the R-PINN "
-                                                             "estimates it stayed far above the noise)"))
+                         + ("" if origin == RPINN_START else f"; refined from {origin}"
+                            + (" (the R-PINN estimates were a far start)" if far and origin.startswith(RPINN_START)
+                               else " (from the R-PINN estimates it stayed far above the noise)")))
         rms = ref.rms
     else:
         result.reported = "rpinn"
@@ -154,7 +170,8 @@ def refine(result: FitResult, source: Any, data: Any, *, mode: str = "output-err
     return combine(result)
 
 
-def candidates(start: Mapping[str, float], guesses: Mapping[str, float] | None) -> list[tuple[str, dict, bool]]:
+def candidates(start: Mapping[str, float], guesses: Mapping[str, float] | None,
+               far: bool = False) -> list[tuple[str, dict, bool]]:
     """The starts of the refinement, in the order tried: (label, parameter values, horizon continuation).
 
     The R-PINN estimates on the whole record first; then the same estimates by horizon continuation
@@ -162,11 +179,38 @@ def candidates(start: Mapping[str, float], guesses: Mapping[str, float] | None) 
     with ``continuation=True``: the standard globalisation of an output-error fit whose cost is
     multimodal over a long record); then the model's ``guesses`` by horizon continuation and on the
     whole record (an R-PINN start far off, e.g. from a relation of high order whose derivatives the
-    networks give poorly)."""
+    networks give poorly). A ``far`` R-PINN start (:func:`far_start`) swaps its first two: the
+    horizon continuation first."""
     out = [(RPINN_START, dict(start), False), (RPINN_START + ", by horizon continuation", dict(start), True)]
+    if far:
+        out.reverse()
     if guesses:
         out += [(GUESS_START + ", by horizon continuation", dict(guesses), True), (GUESS_START, dict(guesses), False)]
     return out
+
+
+def far_start(base: Any, data: Any) -> bool:
+    """Whether the fit of the initial state alone (``base``, at the R-PINN estimates) leaves some
+    output's residual RMS above :data:`FAR` of that output's standard deviation in ``data`` (rms in
+    noise units times the noise level: ``base.rms`` and ``base.noise``). A start that cannot be
+    simulated is far; without noise levels or data nothing is said (False)."""
+    noise = getattr(base, "noise", None) or {}
+    outputs = getattr(data, "outputs", None) or {}
+    if not math.isfinite(getattr(base, "cost", math.nan)):
+        return True
+    for y, r in (getattr(base, "rms", None) or {}).items():
+        if y not in noise or y not in outputs or r is None:
+            continue
+        if not math.isfinite(r):
+            return True
+        v = [float(x) for x in outputs[y] if math.isfinite(float(x))]
+        if len(v) < 2:
+            continue
+        mean = math.fsum(v) / len(v)
+        spread = math.sqrt(math.fsum((x - mean) ** 2 for x in v) / len(v))
+        if spread > 0 and r * noise[y] > FAR * spread:
+            return True
+    return False
 
 
 def _attempt(label: str, ref: Any) -> dict:

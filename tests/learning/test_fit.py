@@ -166,3 +166,30 @@ def test_config_is_frozen_validated_at_construction_and_takes_objects():
         FitConfig(max_seconds=float("nan"))
     assert c.to_dict()["engine"] == "autograd" and c.to_dict()["method"] == "state-pinn"
     assert not hasattr(c, "extra")
+
+
+def test_the_joint_stage_stops_when_the_estimates_have_converged(bundle, data):
+    """param_tol: the joint L-BFGS stops once every estimate stayed within param_tol of its size over
+    `patience` epochs (the rest would only polish the networks); with 0 it runs every iteration."""
+    cfg = dict(SMALL, epochs=0, warmup_lbfgs=50, lbfgs_iters=250, patience=2, tol=0.0)
+    full = fit(bundle, data, FitConfig(**cfg, param_tol=0.0))
+    short = fit(bundle, data, FitConfig(**cfg, param_tol=1e-4))
+    joint = lambda r: sum(1 for s in r.history["stage"] if s == "joint L-BFGS")  # noqa: E731
+    assert joint(full) == 250 // 25 and full.outcome["parameters_converged"] is None
+    assert joint(short) < joint(full) and short.outcome["parameters_converged"].startswith("joint L-BFGS")
+    for n, true in (("a", TRUE_A), ("b", TRUE_B)):
+        assert abs(short.estimates[n] - true) / true < 1e-2
+        assert math.isclose(short.estimates[n], full.estimates[n], rel_tol=2e-3)
+
+
+def test_converged_parameters_are_judged_on_their_size():
+    from rpinn.learning.optim import Trainer
+    t = Trainer([], lambda: {}, {})
+    steady = [{"k": 2.0 + 1e-5 * i, "z": 1e-3 * (i % 2) * 1e-3} for i in range(5)]
+    assert t.converged_params(steady, 1e-4, 3, {"k": 1.0, "z": 0.3})      # z near 0 is judged on its guess 0.3
+    assert not t.converged_params(steady, 1e-4, 3, {"k": 1.0, "z": 0.0})  # ... and on its value without one
+    assert not t.converged_params(steady[:3], 1e-4, 3, {"k": 1.0, "z": 0.3})   # fewer than patience + 1 epochs
+    moving = [{"k": 2.0 * (1 + 1e-3 * i)} for i in range(5)]
+    assert not t.converged_params(moving, 1e-4, 3, {"k": 1.0})
+    assert not t.converged_params(steady, 0.0, 3, {"k": 1.0, "z": 0.3})   # 0: off
+    assert not t.converged_params([{}] * 5, 1e-4, 3)                     # no parameters (a warm-up)

@@ -204,3 +204,41 @@ def test_a_local_minimum_is_left_by_horizon_continuation():
     labels = [c[0] for c in candidates({"a": 1.0}, {"a": 2.0})]
     assert labels == ["the R-PINN estimates", "the R-PINN estimates, by horizon continuation",
                       "the model's guesses, by horizon continuation", "the model's guesses"]
+
+
+def test_a_far_rpinn_start_goes_to_horizon_continuation_first():
+    """A start whose simulated output (initial state fitted) misses the data by more than FAR of the
+    output's spread skips the whole-record fit that would end in a local minimum: the horizon
+    continuation comes first and, reaching the noise level, is the only parameter fit; a near start
+    still fits the whole record first (and only)."""
+    from types import SimpleNamespace
+
+    from rpinn.learning.refinement import FAR, candidates, far_start, refine
+    from rpinn.learning.result import FitResult
+
+    class Noisy(_FakeModel):            # noise level 0.01 on an output of spread 1
+        def refine(self, *a, **k):
+            r = super().refine(*a, **k)
+            r.noise = {"y": 0.01}
+            return r
+
+    data = SimpleNamespace(outputs={"y": np.array([-1.0, 1.0] * 200)})
+    fake = Noisy(continuation_finds_it=True)
+    r = FitResult(method="rpinn", estimates={"a": 0.5, "b": 1.0}, true={"a": 2.0}, seconds=0, epochs=0,
+                  history={}, config={})
+    refine(r, fake, data, guesses={"a": 0.4, "b": 1.0})
+    # base rms 15 noise levels = 0.15 of the spread > FAR: far; before the rule the calls were
+    # [False, False, True] (base, whole record in its local minimum, continuation)
+    assert [c for _, c in fake.calls] == [False, True]
+    assert r.estimates["a"] == 2.0 and r.refinement["far_start"] is True
+    assert r.refinement["started_from"] == "the R-PINN estimates, by horizon continuation"
+    assert "far start" in r.reason
+    near = Noisy(continuation_finds_it=True)
+    good = FitResult(method="rpinn", estimates={"a": 1.9, "b": 1.0}, true={"a": 2.0}, seconds=0, epochs=0,
+                     history={}, config={})
+    refine(good, near, data, guesses={"a": 0.4, "b": 1.0})          # base rms 1.4 noise levels: near
+    assert [c for _, c in near.calls] == [False, False] and good.refinement["far_start"] is False
+    base = SimpleNamespace(rms={"y": 0.9 * FAR / 0.01}, noise={"y": 0.01}, cost=1.0)
+    assert not far_start(base, data) and far_start(SimpleNamespace(**{**vars(base), "rms": {"y": 1.1 * FAR / 0.01}}), data)
+    assert not far_start(base, None)                                  # no data: nothing is said
+    assert [c[2] for c in candidates({"a": 1.0}, {"a": 2.0}, far=True)] == [True, False, True, False]
