@@ -34,7 +34,7 @@ def dump(doc: dict) -> str:
 
 def main(systems: list[str]) -> None:
     for system in systems or list(bundled()):
-        for method in sorted(REGISTRY):
+        for method in sorted(m for m in REGISTRY if m != "interpolation"):  # no golden files: tested against its engine
             (HERE / system).mkdir(exist_ok=True)
             (HERE / system / f"{method}.json").write_text(golden_text(system, method))
             print(f"wrote {system}/{method}.json", file=sys.stderr)
