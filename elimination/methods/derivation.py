@@ -24,10 +24,12 @@ Algorithm
    ``sympy.solve`` is never used to pick a branch.
 4. After every step the content of the new equation over the parameters
    and constants is divided out
-   (:func:`~.factors.without_coefficient_content`); after a step that was
-   not a plain substitution, factors of the new equation that do not vanish
-   on sampled trajectories (or are free of jets) are dropped as well
-   (:class:`Pruner`). Both keep later resultants small.
+   (:func:`~.factors.without_coefficient_content`), and so are powers of
+   single jets that do not vanish on sampled trajectories
+   (:meth:`Pruner.monomial_part`); after a step that was not a plain
+   substitution, every factor of the new equation that does not vanish on
+   sampled trajectories (or is free of jets) is dropped as well
+   (:class:`Pruner`). These keep later resultants small.
 5. What is left of the residual equation is free of unknowns; its essential
    factor (:mod:`.factors`) in canonical form is the ARR.
 
@@ -130,7 +132,30 @@ class Pruner:
             self._points = exact if exact is not None else (None, [])
         return self._points
 
+    def monomial_part(self, q):
+        """``q`` without the powers of single jets that divide it and are non-zero at every sample point.
+
+        Cheap at any size (FLINT's monomial content): two eliminants that share
+        such a factor (``x5^2`` on the CRN's MSO2) have an identically zero
+        resultant.
+        """
+        if q.is_zero():
+            return q
+        mono = q.term_content().degrees()
+        jets = [i for i in sorted(self.jet_idx) if int(mono[i])]
+        if not jets:
+            return q
+        qctx, pts = self.points()
+        if not pts:
+            return q
+        e = [0] * self.ring.nvars
+        for i in jets:
+            if not any(vanishing_at(self.ring.gen(self.ring.symbols[i]), qctx, pts)):
+                e[i] = int(mono[i])
+        return q / self.ring.ctx.from_dict({tuple(e): 1}) if any(e) else q
+
     def __call__(self, q):
+        q = self.monomial_part(q)
         if len(q) > self.LIMIT or q.is_zero():
             return q
         self.clock.check("factorisation")
@@ -234,7 +259,7 @@ class Derivation(EliminationMethod):
                         q = primitive(polys[j].resultant(p, ring.name(x)))
                     clock.check_size(len(q), f"elimination of {x.name}")
                     q = without_coefficient_content(ring, q, unknown_idx | signal_idx)
-                    polys[j] = q if plain else pruner(q)
+                    polys[j] = pruner.monomial_part(q) if plain else pruner(q)
         out = []
         for j in sorted(alive):
             q = polys[j]

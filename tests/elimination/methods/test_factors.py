@@ -38,3 +38,27 @@ def test_derivation_takes_the_cheaper_of_two_linear_pivots_before_the_causal_ord
     rank = {(0, "v"): 0, (0, "xx"): 1, (1, "v"): 2, (1, "xx"): 3}   # the causal order prefers v
     chosen, pivot = Derivation._choose(ring, [p, q], {0, 1}, [v, xx], rank, {0, 1, 2})
     assert (chosen, pivot) == (xx, 0)
+
+
+def test_the_pruner_drops_powers_of_a_jet_that_is_non_zero_on_the_trajectories():
+    # two eliminants sharing x5^2 have an identically zero resultant in x5 (the CRN's MSO2)
+    from rpinn.elimination.budget import Clock
+    from rpinn.elimination.methods import Budget, EliminationProblem
+    from rpinn.elimination.methods.derivation import Pruner
+    from rpinn.elimination.methods.system import prolonged_system
+    from rpinn.elimination.structural import msos_of
+    from tests.helpers import load_bench_or_bundled
+
+    model = load_bench_or_bundled("crn")
+    mso = {m.name: m for m in msos_of(model)}["MSO4"]
+    problem = EliminationProblem(model, mso.name, tuple(mso.equations), mso.plan)
+    clock = Clock(Budget(seconds=30), "test")
+    system = prolonged_system(problem, clock)
+    ring = Ring(system.unknown_jets + system.known_jets + system.coefficients)
+    jets = {ring.index[s] for s in system.unknown_jets + system.known_jets}
+    pruner = Pruner(ring, model, system, jets, clock)
+    u, y = system.unknown_jets[0], system.known_jets[0]
+    core = ring.from_sympy(sp.expand(u * y + 3 * y**2 - u))
+    q = ring.from_sympy(sp.expand(u**2 * y**3 * ring.to_sympy(core)))
+    assert pruner.monomial_part(q) == core
+    assert pruner.monomial_part(core) == core
