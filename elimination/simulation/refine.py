@@ -13,6 +13,13 @@ differences in scaled variables), ``s²`` the residual variance; directions that
 not determine (singular values below ``1e-8`` of the largest) are left out of the
 pseudo-inverse and every variable that has a component along them gets an infinite standard
 error. :func:`cramer_rao` gives the bound for known noise at the true values (simulated data).
+A measured input drives the simulation with its measurement noise, and that noise moves the
+estimate as much as the outputs' noise or more (a mass–spring–damper at 50 dB: damping std 0.13 %
+over input-noise draws against 0.024 % from the outputs' noise alone), so the covariance adds the
+inputs' part (:func:`input_noise_covariance`: every input rebuilt ``"linear"`` perturbed by fresh
+noise of its own estimated level, the Gauss–Newton step each perturbation causes, the covariance
+of :data:`INPUT_NOISE_DRAWS` seeded draws). Step inputs rebuilt as levels need none: their levels
+are estimated with their samples as measurements (errors in variables).
 
 Horizon continuation (``continuation=True``): the output-error cost of a long record is
 multimodal when the response oscillates or integrates over many time constants (a start whose
@@ -45,14 +52,15 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from ..arr import DataError
-from .output_error import OutputErrorProblem, finite_jacobian, gauss_newton_covariance, variable_scales
-from .replay import Replay, noise_level, state_label
+from .output_error import (PENALTY, RANK_RTOL, OutputErrorProblem, finite_jacobian, gauss_newton_covariance,
+                           variable_scales)
+from .replay import Replay, input_signal, noise_level, state_label
 
 CONTINUATION_STAGES = 4
 """Stages of the horizon continuation: prefixes of n/8, n/4, n/2 and n samples (fewer when short)."""
@@ -98,6 +106,8 @@ class Refinement:
     horizons: list[dict[str, Any]] = field(default_factory=list)
     #: the pseudo-inverse covariance without the ``inf`` mask: right for identifiable combinations
     covariance_pseudo: dict[str, dict[str, float]] = field(default_factory=dict)
+    #: noise levels of the inputs whose measurement noise the covariance includes (``"linear"`` ones)
+    input_noise: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-safe dictionary (non-finite numbers become ``None``)."""
@@ -115,6 +125,7 @@ class Refinement:
             "n_samples": int(self.n_samples),
             "input_levels": {k: [f(v) for v in vs] for k, vs in self.input_levels.items()},
             "covariance_pseudo": {k: {j: f(v) for j, v in row.items()} for k, row in self.covariance_pseudo.items()},
+            "input_noise": {k: f(v) for k, v in self.input_noise.items()},
             "horizons": [{"samples": int(h["samples"]), "cost": f(h["cost"]), "nfev": int(h["nfev"]),
                           "rms": {k: f(v) for k, v in h["rms"].items()},
                           "estimates": {k: f(v) for k, v in h["estimates"].items()}} for h in self.horizons],
@@ -279,6 +290,9 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     s2 = float(r @ r) / max(n_res - n_var, 1)
     cov = gauss_newton_covariance(J, s2, problem.scale) if n_var else np.zeros((0, 0))
     pseudo = gauss_newton_covariance(J, s2, problem.scale, mask=False) if n_var else np.zeros((0, 0))
+    cov_in, in_noise = input_noise_covariance(problem, z, r, J) if n_var else (None, {})
+    if cov_in is not None:
+        cov, pseudo = cov + cov_in, pseudo + cov_in
     x = z * problem.scale
     params, x0_est = problem.unpack(x)
     if problem.simulate(x)[0] is None:
@@ -305,7 +319,51 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         rms=rms, cost=float(best["cost"] if math.isfinite(best["cost"]) else 0.5 * float(r @ r)),
         success=success, message=message, nfev=problem.nfev, seconds=time.perf_counter() - t_begin,
         free=free, noise=dict(problem.sigmas), inputs=dict(replay.reconstruction), start=dict(values),
-        at_bounds=at_bounds, n_samples=int(n_res), input_levels=levels)
+        at_bounds=at_bounds, n_samples=int(n_res), input_levels=levels, input_noise=in_noise)
+
+
+#: seeded draws of :func:`input_noise_covariance` (the standard errors' own relative error is about
+#: ``1/sqrt(2 * draws)``, 12 %)
+INPUT_NOISE_DRAWS = 32
+
+
+def input_noise_covariance(problem: OutputErrorProblem, z: np.ndarray, r: np.ndarray, J: np.ndarray,
+                           draws: int = INPUT_NOISE_DRAWS, seed: int = 0):
+    """The estimate's covariance from the measurement noise of the inputs that drive the replay.
+
+    Every input rebuilt ``"linear"`` (sampled, no jumps) with a non-zero robust noise level
+    ``σ_u`` (:func:`.replay.noise_level`) is perturbed by fresh white noise of that level; the
+    whitened residual then moves by ``δ``, and the Gauss–Newton step that follows, ``J⁺ δ``, is what
+    that noise does to the estimate (linearised). The covariance of ``draws`` such steps (seeded: the
+    same record gives the same standard errors), in the original variables. Draws whose simulation
+    fails are left out. Returns ``(None, {})`` when no input qualifies, else ``(covariance, {input:
+    σ_u})``.
+    """
+    replay = problem.replay
+    noisy = [(i, s.name) for i, s in enumerate(replay.signals) if replay.reconstruction.get(s.name) == "linear"]
+    sigma = {u: noise_level(replay.samples[u], replay.t) for _, u in noisy}
+    noisy = [(i, u) for i, u in noisy if math.isfinite(sigma[u]) and sigma[u] > 0]
+    if not noisy or J is None or J.size == 0:
+        return None, {}
+    pinv = np.linalg.pinv(J, rcond=RANK_RTOL)
+    rng = np.random.default_rng(seed)
+    steps = []
+    try:
+        for _ in range(draws):
+            signals = list(replay.signals)
+            for i, u in noisy:
+                v = replay.samples[u] + sigma[u] * rng.standard_normal(replay.t.size)
+                signals[i], _how = input_signal(u, replay.t, v, [], True)
+            problem.replay = replace(replay, signals=signals)
+            rk = problem.residual(z)
+            if rk.shape == r.shape and np.all(np.isfinite(rk)) and not np.any(rk == PENALTY):   # it simulated
+                steps.append(pinv @ (rk - r))
+    finally:
+        problem.replay = replay
+    if len(steps) < 2:
+        return None, {}
+    D = np.asarray(steps) * problem.scale
+    return D.T @ D / len(steps), {u: float(sigma[u]) for _, u in noisy}
 
 
 def horizons(n: int, n_vars: int) -> list[int]:

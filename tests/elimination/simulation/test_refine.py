@@ -200,3 +200,58 @@ def test_horizon_continuation_with_step_inputs_reaches_the_same_minimum(dae):
         assert grown.estimates[p] == pytest.approx(res.estimates[p], rel=1e-3), p
     assert grown.rms == pytest.approx(res.rms, rel=1e-3)
     assert len(grown.input_levels["u"]) == len(record.jump_times["u"]) + 1
+
+
+MSD = """
+name: msd
+description: mass-spring-damper driven by a measured force, the velocity measured
+source: K. Ogata, System Dynamics, 4th ed., Pearson, 2004, ch. 3 (values chosen)
+states: [p, v]
+inputs: [F]
+outputs: {yv: v}
+constants: {m: 2.0}
+parameters:
+  k: {guess: 3.0, bounds: [0, null], true: 5.0}
+  c: {guess: 0.2, bounds: [0, null], true: 0.4}
+equations:
+  e1: der(p) = v
+  e2: m*der(v) = F - k*p - c*v
+simulation:
+  solver: rk4
+  dt: 0.01
+  t_end: 15.0
+  seed: 0
+  snr_db: 50
+  initial: {p: 0.1, v: 0.0}
+  inputs:
+    F: {kind: sine, amplitude: 1.0, frequency: 0.7}
+"""
+
+
+def test_std_errors_include_the_measured_inputs_noise(tmp_path):
+    """A measured sine input drives the replay with its 50 dB noise, which moves the damping estimate
+    about five times more than the outputs' noise: the standard errors include it (linearised Monte
+    Carlo over the input's noise) and agree with the spread over input-noise draws; with the clean
+    input they are the outputs' part alone."""
+    from types import SimpleNamespace
+    from rpinn.elimination.model import load_model
+    path = tmp_path / "msd.yaml"
+    path.write_text(MSD)
+    model = load_model(path)
+    rec = simulate(model, seed=0)
+    true = model.true_parameters()
+    clean = refine_output_error(model, SimpleNamespace(t=rec.t, inputs={"F": rec.clean["F"]}, outputs=rec.outputs,
+                                                       jump_times={}), true)
+    noisy = refine_output_error(model, rec, true)
+    assert set(noisy.input_noise) == {"F"} and noisy.input_noise["F"] == pytest.approx(
+        rec.meta["noise_sigma"]["F"], rel=0.2)
+    assert noisy.std_errors["c"] > 3 * clean.std_errors["c"]
+    spread = []
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        f = rec.clean["F"] + rec.meta["noise_sigma"]["F"] * rng.standard_normal(rec.t.size)
+        res = refine_output_error(model, SimpleNamespace(t=rec.t, inputs={"F": f}, outputs=rec.outputs,
+                                                         jump_times={}), true)
+        spread.append(res.estimates["c"])
+    ratio = float(np.std(spread)) / noisy.std_errors["c"]
+    assert 0.5 < ratio < 1.6, (ratio, np.std(spread), noisy.std_errors["c"], clean.std_errors["c"])
