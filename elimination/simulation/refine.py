@@ -68,6 +68,11 @@ CONTINUATION_STAGES = 4
 MIN_PREFIX = 100
 """Fewest samples of the continuation's first prefix (and at least 10 per estimated variable)."""
 
+#: seeded draws of :func:`input_noise_covariance` (the standard errors' own relative error is about
+#: ``1/sqrt(2 * draws)``, 12 %)
+INPUT_NOISE_DRAWS = 32
+
+
 
 class _OutOfTime(Exception):
     pass
@@ -154,7 +159,7 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
                         sigmas: Mapping[str, float] | None = None, estimate_initial: bool = True,
                         solver: str | None = None, max_nfev: int | None = None,
                         input_levels: bool = True, estimate_inputs: bool = True,
-                        continuation: bool = False) -> Refinement:
+                        continuation: bool = False, input_noise_draws: int = INPUT_NOISE_DRAWS) -> Refinement:
     """Refine ``start`` by output-error least squares on ``data`` (see the module docstring).
 
     Parameters
@@ -189,10 +194,13 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     continuation : bool
         Horizon continuation (see the module docstring): fit growing prefixes of the record, each
         from the previous one's estimates, instead of the whole record at once.
+    input_noise_draws : int
+        Draws of :func:`input_noise_covariance` added to the covariance (0: the outputs' noise alone).
     """
     model = getattr(model, "original", None) or model  # a polynomial twin: the original model
     options = dict(seconds=seconds, free=free, sigmas=sigmas, estimate_initial=estimate_initial, solver=solver,
-                   max_nfev=max_nfev, input_levels=input_levels, estimate_inputs=estimate_inputs)
+                   max_nfev=max_nfev, input_levels=input_levels, estimate_inputs=estimate_inputs,
+                   input_noise_draws=input_noise_draws)
     if continuation:
         return _continued(model, data, start, initial_states, options)
     t_begin = time.perf_counter()
@@ -290,7 +298,8 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
     s2 = float(r @ r) / max(n_res - n_var, 1)
     cov = gauss_newton_covariance(J, s2, problem.scale) if n_var else np.zeros((0, 0))
     pseudo = gauss_newton_covariance(J, s2, problem.scale, mask=False) if n_var else np.zeros((0, 0))
-    cov_in, in_noise = input_noise_covariance(problem, z, r, J) if n_var else (None, {})
+    cov_in, in_noise = input_noise_covariance(problem, z, r, J, input_noise_draws) \
+        if n_var and input_noise_draws > 0 else (None, {})
     if cov_in is not None:
         cov, pseudo = cov + cov_in, pseudo + cov_in
     x = z * problem.scale
@@ -320,11 +329,6 @@ def refine_output_error(model, data, start: Mapping[str, float], *, initial_stat
         success=success, message=message, nfev=problem.nfev, seconds=time.perf_counter() - t_begin,
         free=free, noise=dict(problem.sigmas), inputs=dict(replay.reconstruction), start=dict(values),
         at_bounds=at_bounds, n_samples=int(n_res), input_levels=levels, input_noise=in_noise)
-
-
-#: seeded draws of :func:`input_noise_covariance` (the standard errors' own relative error is about
-#: ``1/sqrt(2 * draws)``, 12 %)
-INPUT_NOISE_DRAWS = 32
 
 
 def input_noise_covariance(problem: OutputErrorProblem, z: np.ndarray, r: np.ndarray, J: np.ndarray,
@@ -415,7 +419,9 @@ def _continued(model, data, start: Mapping[str, float], initial_states, options:
         left = seconds - (time.process_time() - cpu_begin)
         share = left * size / sum(sizes[i:])
         part = data if size == n else _Prefix.of(data, size)
-        res = refine_output_error(model, part, params, initial_states=x0, **{**options, "seconds": max(share, 0.0)})
+        res = refine_output_error(model, part, params, initial_states=x0,
+                                  **{**options, "seconds": max(share, 0.0),     # the last stage's are reported
+                                     "input_noise_draws": options["input_noise_draws"] if size == n else 0})
         nfev += res.nfev
         stages.append({"samples": size, "cost": res.cost, "rms": dict(res.rms), "nfev": res.nfev,
                        "estimates": dict(res.estimates)})
