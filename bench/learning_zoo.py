@@ -39,7 +39,8 @@ import numpy as np
 #: the zoo (docs/zoo.md), in print order
 ZOO = ("lotka_volterra", "pk_two_step", "pk_two_smooth", "duffing", "van_der_pol", "fitzhugh_nagumo",
        "sir_scaled", "three_tank_pumps", "kinetics_abc", "two_mass_spring", "rlc_nonlinear",
-       "dc_motor", "two_compartment", "three_tank_torricelli")
+       "dc_motor", "two_compartment", "three_tank_torricelli",
+       "brusselator", "chemostat_monod", "mass_spring_damper", "lorenz", "rosenzweig_macarthur", "bergman_minimal")
 QUICK = ("duffing", "kinetics_abc", "sir_scaled")
 
 #: what the literature says is NOT identifiable, and the identifiable combinations reported instead

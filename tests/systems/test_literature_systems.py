@@ -31,12 +31,17 @@ def test_dc_motor_faults_cover_every_sensor():
 # the model equations (order by order, 30-digit arithmetic), the input jets from the input signal.
 ZOO = ["lotka_volterra", "pk_two_step", "pk_two_smooth", "duffing", "van_der_pol", "fitzhugh_nagumo",
        "sir_scaled", "three_tank_pumps", "kinetics_abc", "two_mass_spring", "rlc_nonlinear",
-       "dc_motor", "three_tank", "two_compartment"]
+       "dc_motor", "three_tank", "two_compartment",
+       # added 2026-12-22 (session 6): an autonomous limit cycle, a rational rate with a step input, a
+       # velocity-only sensor, a chaotic record, a rational functional response, a physiological model
+       "brusselator", "chemostat_monod", "mass_spring_damper", "lorenz", "rosenzweig_macarthur", "bergman_minimal"]
 # (name, redundancy, number of MSOs) of the zoo's new models
 ZOO_STRUCTURE = [("lotka_volterra", 1, 1), ("pk_two_step", 1, 1), ("pk_two_smooth", 1, 1), ("duffing", 1, 1),
                  ("van_der_pol", 1, 1), ("fitzhugh_nagumo", 1, 1), ("sir_scaled", 1, 1),
                  ("three_tank_pumps", 2, 7), ("kinetics_abc", 1, 1), ("two_mass_spring", 1, 1),
-                 ("rlc_nonlinear", 1, 1)]
+                 ("rlc_nonlinear", 1, 1), ("brusselator", 1, 1), ("chemostat_monod", 1, 1),
+                 ("mass_spring_damper", 1, 1), ("lorenz", 1, 1), ("rosenzweig_macarthur", 1, 1),
+                 ("bergman_minimal", 1, 1)]
 DIGITS = 30
 
 
