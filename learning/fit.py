@@ -198,7 +198,7 @@ def fit_rpinn(bundle, data, config, device, dtype, progress):
             if use_varpro and not loss_r.affine:
                 use_varpro = False               # divided by a parameter coefficient: the gradient path
                 pars.projected = False
-                pars.variable.requires_grad_(True)
+                trainer.train_also(pars.variable)
             pars.assign(loss_r.guess)
             reduced = initial_parameters()
         if config.arr_scale == "balanced" and (use_varpro or reduced is not None):   # else "data"

@@ -48,6 +48,13 @@ class Trainer:
         self.converged = None       # "STAGE, epoch N" when a stage stopped on converged parameters
         self._snapshot()
 
+    def train_also(self, param) -> None:
+        """Train ``param`` from now on too (a variable that was projected when the trainer was built)."""
+        param.requires_grad_(True)
+        if not any(param is p for p in self.params):
+            self.params.append(param)
+            self._snapshot()
+
     # -- state -----------------------------------------------------------------
     def _snapshot(self):
         self._good = [p.detach().clone() for p in self.params]

@@ -44,3 +44,21 @@ def test_lbfgs_stage_that_cannot_leave_nan_stops_with_the_last_good_state():
         t.lbfgs("L-BFGS", loss, iters=25, tol=1e-12, patience=2)
     assert e.value.last_good == {"p": 1.0}
     assert float(p.detach()) == 1.0
+
+
+def test_a_variable_projected_when_the_trainer_was_built_is_trained_once_added():
+    """A relation re-normalised after the warm-up switches variable projection off: the parameter
+    variable, built without gradient, must join the trainer (``train_also``), else no stage moves it."""
+    w = torch.zeros((), dtype=torch.float64, requires_grad=True)
+    p = torch.zeros((), dtype=torch.float64, requires_grad=False)
+    t = Trainer([w, p], lambda: {"p": float(p.detach())}, {})
+
+    def loss():
+        return (w - 1.0) ** 2 + (p - 3.0) ** 2, {}
+    t.lbfgs("before", loss, iters=20, tol=1e-14, patience=2)
+    assert float(p.detach()) == 0.0                    # not a trained variable yet
+    t.train_also(p)
+    t.train_also(p)                                    # once only
+    assert sum(q is p for q in t.params) == 1
+    t.lbfgs("after", loss, iters=20, tol=1e-14, patience=2)
+    assert abs(float(p.detach()) - 3.0) < 1e-6
