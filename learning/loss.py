@@ -110,8 +110,9 @@ class ArrLoss:
             return []
         with torch.no_grad():
             p = {n: torch.as_tensor(float(v)) for n, v in params.items()}
-            raw = self.poly.residuals(self.poly.forms(jets), p)
-            free = self.poly.residuals(self.poly.forms(jets), {n: torch.zeros(()) for n in params})
+            F = self.poly.forms(jets)
+            raw = self.poly.residuals(F, p)
+            free = self.poly.residuals(F, {n: torch.zeros(()) for n in params})
         changed = []
         for a, n, r, r0 in zip(self.arrs, self.normalisers, raw, free):
             if n is None or not n.trivial:
