@@ -297,37 +297,8 @@ class JetRing(Ring):
         return f
 
     def _divide_content(self, f, degs, rng: random.Random):
-        """Divide out the content of ``f`` over the coefficients (a polynomial in parameters).
-
-        The content divides every specialisation of the jets, so it divides the
-        gcd of two random specialisations (small polynomials in the
-        parameters): usually 1, which ends the search at once. Otherwise each
-        irreducible factor of that gcd is divided out as often as it divides
-        ``f`` exactly.
-        """
-        jets = [i for i in range(self.n_jets) if degs[i]]
-        evals = []
-        for _attempt in range(8):
-            g = f.subs({i: rng.randint(2, 1 << 16) for i in jets})
-            if not g.is_zero():
-                evals.append(g)
-                if len(evals) == 2:
-                    break
-        if not evals:
-            return f
-        cand = evals[0] if len(evals) == 1 else evals[0].gcd(evals[1])
-        if cand.is_constant():
-            return f
-        _c, facs = cand.factor()
-        for p, _e in facs:
-            if p.is_constant():
-                continue
-            while True:
-                q, r = divmod(f, p)
-                if not r.is_zero():
-                    break
-                f = q
-        return f
+        """Divide out the content of ``f`` over the coefficients (:func:`divide_content`)."""
+        return divide_content(f, [i for i in range(self.n_jets) if degs[i]], rng)
 
     def squarefree(self, f):
         """Product of the distinct square-free factors of ``f`` (same zero set), primitive."""
@@ -342,3 +313,37 @@ class JetRing(Ring):
                 continue
             out *= p
         return self.primitive(out)
+
+
+def divide_content(f, jets: list[int], rng: random.Random):
+    """``f`` divided by its polynomial content over the coefficients (the variables not in ``jets``).
+
+    The content divides every specialisation of the jets, so it divides the gcd
+    of two random integer specialisations (small polynomials in the
+    parameters): usually 1, which ends the search at once. Otherwise each
+    irreducible factor of that gcd is divided out as often as it divides ``f``
+    exactly. ``jets``: the indices of the jet variables that occur in ``f``,
+    in increasing order (the draws of ``rng`` follow it).
+    """
+    evals = []
+    for _attempt in range(8):
+        g = f.subs({i: rng.randint(2, 1 << 16) for i in jets})
+        if not g.is_zero():
+            evals.append(g)
+            if len(evals) == 2:
+                break
+    if not evals:
+        return f
+    cand = evals[0] if len(evals) == 1 else evals[0].gcd(evals[1])
+    if cand.is_constant():
+        return f
+    _c, facs = cand.factor()
+    for p, _e in facs:
+        if p.is_constant():
+            continue
+        while True:
+            q, r = divmod(f, p)
+            if not r.is_zero():
+                break
+            f = q
+    return f

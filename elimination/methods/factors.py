@@ -25,7 +25,7 @@ from ..arr import EliminationError
 from ..budget import bounded
 from ..check import is_zero
 from ..model import Model
-from ..ring import Ring, primitive
+from ..ring import Ring, divide_content, primitive
 from ..sampling import rational_arguments, sample_points, vanishing_at
 
 __all__ = ["essential_part", "signal_factors", "without_coefficient_content"]
@@ -73,7 +73,8 @@ def without_coefficient_content(ring: Ring, poly: flint.fmpz_mpoly, jet_vars: se
     times 827 terms. The content divides every specialisation of the jets, so
     it divides the gcd of two random integer specialisations (usually 1, which
     ends the search); each irreducible factor of that gcd is divided out as
-    often as it divides ``poly`` exactly. The monomial content in the
+    often as it divides ``poly`` exactly (:func:`rpinn.elimination.ring.divide_content`, shared
+    with :meth:`JetRing.primitive`). The monomial content in the
     coefficients is removed first. Deterministic (seeded by the size of ``poly``).
     """
     if poly.is_zero():
@@ -89,28 +90,8 @@ def without_coefficient_content(ring: Ring, poly: flint.fmpz_mpoly, jet_vars: se
         for i in coeffs:
             e[i] = int(mono[i])
         poly = poly / ring.ctx.from_dict({tuple(e): 1})
-    rng = random.Random(len(poly))
-    evals = []
-    for _attempt in range(8):
-        g = poly.subs({i: rng.randint(2, 1 << 16) for i in jets})
-        if not g.is_zero():
-            evals.append(g)
-            if len(evals) == 2:
-                break
-    if not evals:
-        return poly
-    cand = evals[0] if len(evals) == 1 else evals[0].gcd(evals[1])
-    if cand.is_constant():
-        return poly
-    for f, _e in cand.factor()[1]:
-        if f.is_constant():
-            continue
-        while True:
-            q, r = divmod(poly, f)
-            if not r.is_zero():
-                break
-            poly = q
-    return primitive(poly)
+    out = divide_content(poly, jets, random.Random(len(poly)))
+    return poly if out is poly else primitive(out)
 
 
 #: eliminants longer than this are factored in a child process under the clock
