@@ -9,8 +9,9 @@ Expanded once, every relation ``i`` reads
 with ``pi`` running over the parameter monomials of relation ``i`` (``1`` and
 ``p_j`` for an affine relation) and ``m`` over the signal monomials. All the
 relations of a loss share one table of monomials, each built from another by
-one multiplication (``m = parent * leaf``), so a call costs one product per
-distinct monomial plus one matrix product ``C @ M`` -- instead of a tree of
+one multiplication (``m = parent * leaf``), done a whole degree at a time (one
+gather of the parents, one of the leaves, one product), so a call costs a few
+tensor operations per degree plus one matrix product ``C @ M`` -- instead of a tree of
 small tensor operations per relation, evaluated twice per step (once for the
 variable-projection solve, once for the loss) as the closure compiler
 (:mod:`.compiler`) does. The closures stay the reference (and the fallback
@@ -168,6 +169,23 @@ class Polynomials:
                      for leaf in self.leaves}
         self.n = len(exprs)
         self._c = {}
+        # the table by degree: level d's monomials are level (d-1)'s rows times one leaf each
+        leaf_of = {leaf: k for k, leaf in enumerate(self.leaves)}
+        pos = {}                                       # monomial -> (degree, index within its level)
+        self._levels = []                              # [(parent indices, leaf indices)] for d = 1, 2, ...
+        for m in self.monos:
+            d = sum(e for _, e in m)
+            if d == 0:
+                pos[m] = (0, 0)
+                continue
+            while len(self._levels) < d:
+                self._levels.append(([], []))
+            parents, leaves = self._levels[d - 1]
+            pos[m] = (d, len(parents))
+            parents.append(pos[self._parent(m)][1])
+            leaves.append(leaf_of[m[-1][0]])
+        self._has_one = bool(self.monos) and not self.monos[0]
+        self._idx = {}
 
     @staticmethod
     def _parent(m: Mono) -> Mono:
@@ -176,6 +194,13 @@ class Polynomials:
             return m
         *head, (leaf, e) = m
         return tuple(head) + (((leaf, e - 1),) if e > 1 else ())
+
+    def _indices(self, device) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """Per degree the parent and leaf index tensors on ``device`` (cached)."""
+        if device not in self._idx:
+            self._idx[device] = [(torch.tensor(p, dtype=torch.long, device=device),
+                                  torch.tensor(l, dtype=torch.long, device=device)) for p, l in self._levels]
+        return self._idx[device]
 
     def matrix(self, like: torch.Tensor) -> torch.Tensor:
         """The coefficient matrix ``C`` (rows x monomials) in the dtype and device of ``like`` (cached)."""
@@ -191,15 +216,17 @@ class Polynomials:
         shape = torch.broadcast_shapes(*(v.shape for v in vals.values())) if vals else ref.shape
         if not self.monos:                             # every relation is identically zero
             return torch.zeros((len(self.rows), *shape), dtype=ref.dtype, device=ref.device)
-        table = {}
-        for m in self.monos:
-            if not m:
-                table[m] = torch.ones(shape, dtype=ref.dtype, device=ref.device)
-            elif len(m) == 1 and m[0][1] == 1:
-                table[m] = vals[m[0][0]]
-            else:
-                table[m] = table[self._parent(m)] * vals[m[-1][0]]
-        M = torch.stack([table[m].expand(shape) for m in self.monos]).reshape(len(self.monos), -1)
+        N = 1
+        for n in shape:
+            N *= n
+        V = (torch.stack([vals[leaf].expand(shape) for leaf in self.leaves]).reshape(len(self.leaves), -1)
+             if self.leaves else None)
+        level = torch.ones((1, N), dtype=ref.dtype, device=ref.device)
+        out = [level] if self._has_one else []
+        for parents, leaves in self._indices(ref.device):
+            level = level.index_select(0, parents) * V.index_select(0, leaves)
+            out.append(level)
+        M = torch.cat(out) if len(out) > 1 else out[0]
         return (self.matrix(ref) @ M).reshape(len(self.rows), *shape)
 
     def residuals(self, F: torch.Tensor, params: Mapping[str, torch.Tensor]) -> list[torch.Tensor]:

@@ -126,3 +126,43 @@ def test_leaves_of_different_batch_shapes_broadcast_like_the_closures():
     (got,) = poly.residuals(poly.forms(jets), p)
     want = compile_expr(expr, CONSTS)(jets, p)
     assert got.shape == (3, 5) and torch.allclose(got, want, rtol=1e-14)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(exprs, min_size=1, max_size=3), st.integers(0, 2**31 - 1))
+def test_gradients_through_the_degree_levels_match_the_closures(relations, seed):
+    # the table is built a degree at a time by gathers: the jets' and parameters' gradients
+    # must be those of the closure compiler (the reference)
+    from rpinn.learning.compiler import compile_expr
+    rng = np.random.default_rng(seed)
+    jets, params = random_point(rng)
+    def leaves():
+        tj, tp = _torch(jets, params)
+        for v in (*tj.values(), *tp.values()):
+            v.requires_grad_(True)
+        return tj, tp
+    tj, tp = leaves()
+    poly = Polynomials(relations, CONSTS)
+    def touch(*groups):            # keeps a constant relation differentiable (zero gradients)
+        return sum(0.0 * v.sum() for g in groups for v in g.values())
+    (sum(r.sum() for r in poly.residuals(poly.forms(tj), tp)) + touch(tj, tp)).backward()
+    cj, cp = leaves()
+    (sum(torch.as_tensor(compile_expr(e, CONSTS)(cj, cp)).expand(7).sum() for e in relations)
+     + touch(cj, cp)).backward()
+    for got, want in ((tj, cj), (tp, cp)):
+        for k in got:
+            g = got[k].grad if got[k].grad is not None else torch.zeros_like(got[k])
+            w = want[k].grad if want[k].grad is not None else torch.zeros_like(want[k])
+            torch.testing.assert_close(g, w, rtol=1e-9, atol=1e-9 * max(1.0, float(w.abs().max())))
+
+
+def test_the_table_is_built_one_degree_at_a_time():
+    # y1^3 u: degrees 1..4, each level's parents are monomials of the level below
+    e = A.add(A.mul(A.pow_(A.sig("y1", 0), 3), A.sig("u", 0)), A.sig("y2", 1))
+    poly = Polynomials([e], CONSTS)
+    assert len(poly._levels) == 4
+    degree = {m: sum(x for _, x in m) for m in poly.monos}
+    by_level = [[m for m in poly.monos if degree[m] == d] for d in range(5)]
+    for d, (parents, leaf_ids) in enumerate(poly._levels, start=1):
+        assert [Polynomials._parent(m) for m in by_level[d]] == [by_level[d - 1][i] for i in parents]
+        assert [m[-1][0] for m in by_level[d]] == [poly.leaves[i] for i in leaf_ids]
