@@ -20,6 +20,7 @@ from ..arr import DataError
 from .isolation import Diagnosis, FaultSignature, isolate, reacting
 from .residuals import ResidualGenerator, Residuals
 from .thresholds import MARGIN, PERSISTENCE, QUANTILE, Alarm, Calibration, calibrate, detect
+from .transients import ZONE_LEVEL, calibrate_transients, with_zones
 
 
 @dataclass
@@ -76,6 +77,16 @@ class FdiReport:
             first = f"{a.first_alarm:.6g}" if a.first_alarm is not None else "-"
             lines.append(f"{name:<{w}}  {'YES' if a.alarm else 'no':<5}  {first:<12}  {a.threshold:<12.4g}  "
                          f"{a.peak_ratio:<8.3g}  {100 * a.masked_fraction:.0f}%")
+        for name, a in self.alarms.items():
+            tr = a.transient
+            if tr is None:
+                continue
+            where = ", ".join(f"{lo:g}-{hi:g}" for lo, hi in tr["zones"]) + (", ..." if tr["n_zones"] > 4 else "")
+            lines.append(f"  {name}: transient zones cover {100 * tr['desensitised']:.1f}% of the record "
+                         f"({tr['n_zones']}: {where or 'none'}; there the {tr['window']}-sample residual differs "
+                         f"from the {tr['zone_window']}-sample one by more than {ZONE_LEVEL:g} sigma): alarms there from the "
+                         f"{tr['short_window']}-sample residual, threshold {tr['short_threshold']:.4g}; elsewhere "
+                         f"{a.threshold:.4g} (one threshold for the whole record: {tr['record_threshold']:.4g})")
         diag = self.diagnosis
         lines.append("diagnosis: " + (", ".join(diag.diagnosis) if diag.diagnosis else "none"))
         if diag.note:
@@ -201,7 +212,7 @@ def _first_model_record(generator: ResidualGenerator, model: Any, record: Any) -
 
 def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, *, quantile: float = QUANTILE,
                          margin: float = MARGIN, persistence: int = PERSISTENCE,
-                         seeds: tuple[int, ...] | None = None) -> Calibration:
+                         seeds: tuple[int, ...] | None = None, keep: list | None = None) -> Calibration:
     """Thresholds from nominal records simulated by ``model`` at ``record``'s sampling and noise level.
 
     ``model`` is anything with ``simulate(seed=, t_end=, dt=, snr_db=, parameters=)`` returning ``t``,
@@ -214,7 +225,8 @@ def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, 
     parameter values and estimator settings (:func:`diagnose` passes one whose windows are fixed for
     ``record``: :meth:`ResidualGenerator.for_record`); white noise of the standard deviation estimated on each signal of ``record``
     (:func:`kernels.noise_level`) is added. No sample of ``record`` enters the thresholds, so a fault
-    anywhere in it is detected.
+    anywhere in it is detected. ``keep``, a list: the ``(nominal record, residuals)`` pairs are
+    appended to it (:func:`diagnose` calibrates the transient zones on them).
 
     Raises
     ------
@@ -246,7 +258,10 @@ def calibrate_from_model(generator: ResidualGenerator, model: Any, record: Any, 
                  for x in signals}
         jumps = sorted(float(j) for times in getattr(sim, "jump_times", {}).values() for j in times)
         steps += len(jumps)
-        pieces.append(generator.evaluate({"t": sim.t, "signals": noisy, "jump_times": jumps}))
+        nominal = {"t": sim.t, "signals": noisy, "jump_times": jumps}
+        pieces.append(generator.evaluate(nominal))
+        if keep is not None:
+            keep.append((nominal, pieces[-1]))
     res = _concatenate(pieces)
     noise = ", ".join(f"{x}={v:.3g}" for x, v in sigma.items())
     source = (f"{len(pieces)} nominal records simulated by the model ({len(pieces[0].t)} samples each at dt={dt:g}, "
@@ -358,13 +373,15 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
     given = {k: v for k, v in (("quantile", quantile), ("margin", margin), ("persistence", persistence))
              if v is not None}
     rule = _rule(quantile, margin, persistence)
+    sources: list[list] = []     # the fault-free records (and their residuals) the thresholds come from
     if isinstance(calibration, Calibration):
         if given:
             raise DataError(f"threshold rule {sorted(given)} given with ready thresholds", where="calibration",
                             fix="calibrate with the rule, or drop it")
         cal = calibration
     elif calibration is None and model is not None:
-        cal = calibrate_from_model(same, model, record, **rule)
+        sources.append([])
+        cal = calibrate_from_model(same, model, record, keep=sources[-1], **rule)
     elif calibration is None or (isinstance(calibration, numbers.Real) and not isinstance(calibration, bool)):
         t0, t1 = float(res.t[0]), float(res.t[-1])
         until = t0 + DEFAULT_FAULT_FREE_FRACTION * (t1 - t0) if calibration is None else float(calibration)
@@ -375,8 +392,15 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
         nominal = probed if probed is not None else same.evaluate(calibration)
         cal = calibrate(nominal, source=source or f"fault-free record {where or '(in memory)'}", **rule)
         cal.warnings.extend(_noise_mismatch(nominal, res))
+        sources.append([(calibration, nominal)])
         if model is not None:
-            cal = _with_model(cal, same, model, record, rule)
+            sources.append([])
+            cal = _with_model(cal, same, model, record, rule, keep=sources[-1])
+            if not sources[-1]:
+                sources.pop()
+    if sources:   # where a fast transient inflates a record-wide threshold: zones with a shorter window
+        cal = calibrate_transients(same, cal, sources)
+    res = with_zones(same, res, record, cal)
     alarms = detect(res, cal, after=after)
     sig = FaultSignature.from_bundle(generator.bundle, generator.names)
     firsts = [a.first_alarm for a in alarms.values() if a.first_alarm is not None]
@@ -389,7 +413,7 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
 
 
 def _with_model(cal: Calibration, generator: ResidualGenerator, model: Any, record: Any,
-                rule: Mapping[str, Any]) -> Calibration:
+                rule: Mapping[str, Any], keep: list | None = None) -> Calibration:
     """A fault-free record's thresholds, each raised to that of the model's nominal records where higher.
 
     One fault-free record shows only its own input steps and their transients (a 1 s friction record:
@@ -399,7 +423,7 @@ def _with_model(cal: Calibration, generator: ResidualGenerator, model: Any, reco
     When the model cannot simulate them, the record's thresholds stay and the source says why.
     """
     try:
-        extra = calibrate_from_model(generator, model, record, **rule)
+        extra = calibrate_from_model(generator, model, record, keep=keep, **rule)
     except DataError as exc:
         cal.source += f" (no nominal records simulated by the model: {exc.what})"
         return cal
@@ -434,6 +458,14 @@ def _noise_mismatch(nominal: Residuals, data: Residuals) -> list[str]:
 
 
 def normalised(report: FdiReport, name: str) -> np.ndarray:
-    """``|r| / threshold`` of one ARR (NaN where masked), for plots."""
-    r = np.abs(report.residuals.statistic(name)) / report.alarms[name].threshold
-    return np.where(report.residuals.valid[name], r, np.nan)
+    """``|r| / threshold`` of one ARR (NaN where masked), for plots; in its transient zones the short
+    window's ``|r| / threshold``."""
+    res = report.residuals
+    r = np.abs(res.statistic(name)) / report.alarms[name].threshold
+    out = np.where(res.valid[name], r, np.nan)
+    tr = report.alarms[name].transient
+    if tr is not None:
+        z = res.zones[name]
+        s = np.abs(res.short[name]) / tr["short_threshold"]
+        out = np.where(z, np.where(res.short_valid[name], s, np.nan), out)
+    return out

@@ -61,6 +61,12 @@ class Residuals:
     noise: dict[str, float] | None = None
     #: signals whose estimated noise was below ``kernels.NOISE_FLOOR`` x their peak (noise-free data)
     noise_floored: list[str] = field(default_factory=list)
+    #: ARR name -> transient zones (:mod:`~rpinn.elimination.fdi.transients`): where the window's smoothing
+    #: bias exceeds the noise; there the statistic at the short window (``short``, ``short_valid``) decides
+    zones: dict[str, np.ndarray] | None = None
+    short: dict[str, np.ndarray] | None = None
+    short_valid: dict[str, np.ndarray] | None = None
+    short_window: dict[str, int] | None = None
 
     @property
     def names(self) -> list[str]:

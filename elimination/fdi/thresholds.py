@@ -56,6 +56,10 @@ class Threshold:
     quantile_value: float
     scale: float
     n_samples: int
+    #: transient zones (:mod:`~rpinn.elimination.fdi.transients`): ``window``, ``zone_window``,
+    #: ``short_window``, ``short_threshold``, ``record_threshold`` (the record-wide threshold ``threshold``
+    #: replaces outside the zones), ``calibration_zone_fraction``; None: one threshold for the whole record
+    transient: dict[str, Any] | None = None
 
 
 @dataclass
@@ -167,10 +171,16 @@ class Alarm:
     threshold: float
     peak_ratio: float
     masked_fraction: float
+    #: the transient zones used on this record (:func:`transients.describe`: how much of the record they
+    #: desensitised, where, the short window and its threshold); None: the threshold held everywhere
+    transient: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {"alarm": self.alarm, "first_alarm": self.first_alarm, "threshold": self.threshold,
-                "peak_ratio": self.peak_ratio, "masked_fraction": self.masked_fraction}
+        out = {"alarm": self.alarm, "first_alarm": self.first_alarm, "threshold": self.threshold,
+               "peak_ratio": self.peak_ratio, "masked_fraction": self.masked_fraction}
+        if self.transient is not None:
+            out["transient"] = dict(self.transient)
+        return out
 
 
 def detect(residuals: Residuals, calibration: Calibration, *, after: float | None = None) -> dict[str, Alarm]:
@@ -187,10 +197,30 @@ def detect(residuals: Residuals, calibration: Calibration, *, after: float | Non
         if name not in calibration.thresholds:
             raise DataError(f"no threshold for {name}", where="calibration",
                             fix="calibrate with the same ARRs as you evaluate")
-        thr = calibration.thresholds[name].threshold
+        th = calibration.thresholds[name]
+        thr = th.threshold
         r, valid = residuals.statistic(name), residuals.valid[name] & sel
-        first = K.first_alarm(residuals.t, r, valid, thr, calibration.persistence)
-        peak = float(np.max(np.abs(r[valid])) / thr) if np.any(valid) else 0.0
+        zone = (residuals.zones or {}).get(name) if th.transient else None
+        info = None
+        if th.transient and zone is None:
+            # zones calibrated, but not computed on this record (e.g. residuals evaluated elsewhere):
+            # the record-wide threshold they replaced holds everywhere
+            thr = float(th.transient["record_threshold"])
+        if zone is None:
+            first = K.first_alarm(residuals.t, r, valid, thr, calibration.persistence)
+            peak = float(np.max(np.abs(r[valid])) / thr) if np.any(valid) else 0.0
+        else:
+            from .transients import describe
+            info = describe(residuals, name, th)
+            s_thr = float(th.transient["short_threshold"])
+            s, s_valid = residuals.short[name], residuals.short_valid[name] & zone & sel
+            outside = valid & ~zone
+            firsts = [f for f in (K.first_alarm(residuals.t, r, outside, thr, calibration.persistence),
+                                  K.first_alarm(residuals.t, s, s_valid, s_thr, calibration.persistence))
+                      if f is not None]
+            first = min(firsts) if firsts else None
+            peak = max(float(np.max(np.abs(r[outside])) / thr) if np.any(outside) else 0.0,
+                       float(np.max(np.abs(s[s_valid])) / s_thr) if np.any(s_valid) else 0.0)
         out[name] = Alarm(arr=name, alarm=first is not None, first_alarm=first, threshold=thr,
-                          peak_ratio=peak, masked_fraction=residuals.masked_fraction(name))
+                          peak_ratio=peak, masked_fraction=residuals.masked_fraction(name), transient=info)
     return out

@@ -17,11 +17,19 @@ from conftest import as_columns
 
 
 class Counting(ResidualGenerator):
-    """A generator that counts its evaluations (with those of its copies fixed for a record, ``for_record``)."""
+    """A generator that counts its evaluations (with those of its copies fixed for a record, ``for_record``).
+
+    Evaluations of copies restricted to one group of ARRs at another window (the transient zones'
+    comparison window, ``fdi.transients``) are counted apart, in ``comparisons``."""
 
     def __init__(self, *args, **kw):
         super().__init__(*args, **kw)
         self.counter = [0]
+        self.compared = [0]
+
+    @property
+    def comparisons(self):
+        return self.compared[0]
 
     @property
     def calls(self):
@@ -32,7 +40,10 @@ class Counting(ResidualGenerator):
         self.counter[0] = value
 
     def evaluate(self, data, **kw):
-        self.counter[0] += 1
+        if len(self.arrs) < len(self.bundle.arrs) and len(self.groups) == 1:
+            self.compared[0] += 1
+        else:
+            self.counter[0] += 1
         return super().evaluate(data, **kw)
 
 
@@ -59,6 +70,7 @@ def test_nominal_record_equals_the_old_path_and_evaluates_each_record_once(gen, 
     nominal, record = records
     new = fdi.diagnose(gen, record, calibration=nominal, margin=3.0)
     assert gen.calls == 2                                     # the nominal record, then the record
+    assert gen.comparisons <= len(gen.groups)                 # the transient zones' check, one per group at most
     assert new.to_dict() == old_path(gen, record, nominal=nominal, margin=3.0).to_dict()
     assert new.calibration.source == "fault-free record (in memory)"
     assert new.diagnosis.diagnosis == ["f3"]
