@@ -3,6 +3,7 @@
     .venv/bin/python bench/learning_zoo.py                       # every zoo model, seeds 0-4 (long)
     .venv/bin/python bench/learning_zoo.py --quick               # three models, seed 0
     .venv/bin/python bench/learning_zoo.py --models duffing,sir_scaled --seeds 0,1 --json zoo.json
+    .venv/bin/python bench/learning_zoo.py --models duffing --seeds 0,1 --refine none   # R-PINN stage alone
 
 For each model (``docs/zoo.md``) and seed: simulate the model's default data set at 50 dB SNR
 (``rpinn.elimination.simulation.simulate(model, seed=s, snr_db=50)``), then, in the same process
@@ -192,13 +193,16 @@ def output_error(model, data, clean):
 
 
 # ----------------------------------------------------------------------------- rpinn
-def rpinn_fit(model, data, seed):
-    """``fit_model(model, data)`` if available, else ``fit(derive(model), data)``; (result, which)."""
+def rpinn_fit(model, data, seed, refine=None):
+    """``fit_model(model, data)`` if available, else ``fit(derive(model), data)``; (result, which).
+    ``refine``: passed to ``fit_model`` when given (``"none"``: the R-PINN stage alone)."""
     import inspect
 
     import rpinn.learning as L
     if hasattr(L, "fit_model"):
         kw = {"seed": seed} if "seed" in inspect.signature(L.fit_model).parameters else {}
+        if refine is not None:
+            kw["refine"] = refine
         return L.fit_model(model, data, **kw), "fit_model"
     from rpinn.elimination.derive import derive
     return L.fit(derive(model), data), "fit"
@@ -232,7 +236,7 @@ def quantities(model, estimates):
     return out
 
 
-def run_model(name, seeds):
+def run_model(name, seeds, refine=None):
     from rpinn.elimination.simulation import simulate
     from rpinn.systems import load
 
@@ -249,7 +253,7 @@ def run_model(name, seeds):
         clean = data.clean
         try:
             t0, c0 = time.perf_counter(), time.process_time()
-            res, row["entry"] = rpinn_fit(model, data, seed)
+            res, row["entry"] = rpinn_fit(model, data, seed, refine)
             row["rpinn_seconds"].append(time.perf_counter() - t0)
             row["rpinn_cpu_seconds"].append(time.process_time() - c0)
             est = dict(res.estimates)
@@ -327,13 +331,15 @@ def main(argv=None):
     ap.add_argument("--seeds", default="0,1,2,3,4", help="comma-separated seeds (default 0-4)")
     ap.add_argument("--quick", action="store_true", help=f"seed 0 and {', '.join(QUICK)} only")
     ap.add_argument("--json", default=None, help="write the table as JSON here")
+    ap.add_argument("--refine", default=None, choices=("output-error", "none"),
+                    help="rpinn's refinement (default: fit_model's default); none: the R-PINN stage alone")
     args = ap.parse_args(argv)
     models = tuple(args.models.split(",")) if args.models else (QUICK if args.quick else ZOO)
     seeds = [0] if args.quick and args.seeds == "0,1,2,3,4" else [int(s) for s in args.seeds.split(",")]
     print(f"# learning zoo: {len(models)} models, seeds {seeds}, {SNR_DB:g} dB SNR")
     rows = []
     for name in models:
-        row = run_model(name, seeds)
+        row = run_model(name, seeds, args.refine)
         print_row(row)
         rows.append(row)
     print()
