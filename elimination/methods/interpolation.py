@@ -89,6 +89,7 @@ from ..budget import Budget, Clock, budget_exceeded
 from ..canonical import canonical
 from ..jets import constant
 from .base import REGISTRY, EliminationMethod, EliminationProblem, register
+from .modular_scaling import scalings
 
 __all__ = ["Interpolation", "InterpolationOptions", "PRIMES", "rational_reconstruction"]
 
@@ -103,6 +104,19 @@ def _primes(count: int) -> tuple[int, ...]:
 
 #: the word-size primes of the modular computations, largest first
 PRIMES = _primes(8)
+
+
+def _small_primes(count: int) -> tuple[int, ...]:
+    out, p = [], (1 << 31)
+    while len(out) < count:
+        p = int(sp.prevprime(p))
+        out.append(p)
+    return tuple(out)
+
+
+#: the primes of the modular engine (:mod:`.modular`): below 2^31, because python-flint 0.9's
+#: ``nmod_mpoly.factor`` fails (OverflowError while sorting the factors) on larger coefficients
+MODULAR_PRIMES = _small_primes(16)
 #: parameter values are drawn from this range (integers: the engine works over Z)
 LOW, HIGH = 2, 1000
 #: most points on one coordinate line (degree + normalising exponent + 3)
@@ -176,14 +190,19 @@ class InterpolationOptions:
     seed: int = 0
     max_points: int = 4000
     primes: int = 2
+    symmetries: bool = True
 
     def __post_init__(self):
-        if self.engine == "interpolation" or self.engine not in REGISTRY:
-            able = sorted(n for n in REGISTRY if n != "interpolation")
+        if self.engine != MODULAR and (self.engine == "interpolation" or self.engine not in REGISTRY):
+            able = sorted([n for n in REGISTRY if n != "interpolation"] + [MODULAR])
             raise ValueError(f"Interpolation.engine must be one of {', '.join(able)}, got {self.engine!r}")
         if self.max_points < 4 or not 1 <= self.primes <= len(PRIMES):
             raise ValueError(f"Interpolation needs max_points >= 4 and 1 <= primes <= {len(PRIMES)}, got "
                              f"{self.max_points!r}, {self.primes!r}")
+
+
+#: the engine name of :class:`~.modular.LieProjection` (not a registered method: it works modulo a prime)
+MODULAR = "modular"
 
 
 class _Oracle:
@@ -252,6 +271,14 @@ class _Oracle:
         self.cache[theta] = vec
         return vec
 
+    def mod(self, theta: tuple[int, ...], p: int) -> list[int]:
+        """The coefficient vector at ``theta`` modulo ``p``."""
+        return [c % p for c in self(theta)]
+
+    def fresh(self, theta: tuple[int, ...]) -> tuple[list[int], int | None]:
+        """The vector for the check at a fresh point, and its modulus (None: exact integers)."""
+        return self(theta), None
+
     def unstable(self, theta, what: str) -> EliminationError:
         point = ", ".join(f"{p}={v}" for p, v in zip(self.params, theta))
         return EliminationError(f"the relation's support is not the same at every parameter point: at {point} {what}",
@@ -273,25 +300,46 @@ class Interpolation(EliminationMethod):
         model = problem.model
         used = set().union(*(model.equation(e).residual.free_symbols for e in problem.equations))
         params = sorted(p for p in model.parameters if constant(p) in used)
-        engine = REGISTRY[self.engine]()
+        engine = REGISTRY[self.engine]() if self.engine != MODULAR else None
         self.points = 0
-        if not params:  # nothing to interpolate: the one "specialisation" is the problem itself
+        if not params and engine is not None:  # nothing to interpolate: the one "specialisation" is the problem
             self.points = 1
             return engine.eliminate(problem, budget)
-        oracle = _Oracle(problem, params, engine, budget, clock, self.max_points)
+        if self.engine == MODULAR:
+            from .modular import ModularOracle
+            all_primes = MODULAR_PRIMES
+            oracle = ModularOracle(problem, params, clock, self.max_points, all_primes)
+        else:
+            all_primes = PRIMES
+            oracle = _Oracle(problem, params, engine, budget, clock, self.max_points)
         rng = random.Random(self.seed)
         first = tuple(rng.randint(LOW, HIGH) for _ in params)
         second = tuple(rng.randint(LOW, HIGH) for _ in params)
         oracle(first)
         oracle(second)  # the support must be stable (the oracle raises otherwise)
         failure = ""
-        for count in range(self.primes, len(PRIMES) + 1, 2):
-            primes = PRIMES[:count]
-            per_prime = [_Zippel(oracle, params, p, self.seed, clock).run() for p in primes]
+        sym = scalings(problem, params, prefer=_occurrences(model, problem, params)) if self.symmetries else None
+        fixed = sym.fixed if sym is not None else []
+        self.fixed = [params[j] for j in fixed]
+        reduced = _Reduced(oracle, len(params), fixed) if fixed else oracle
+        free = [q for j, q in enumerate(params) if j not in fixed]
+        # the modular oracle keeps its last prime for the check at a fresh point
+        for count in range(self.primes, len(all_primes) + (self.engine != MODULAR), 2):
+            primes = all_primes[:count]
+            runs = [_Zippel(reduced, free, p, self.seed, clock) for p in primes]
+            per_prime = [z.run() for z in runs]
+            if len({z.m0 for z in runs}) > 1:
+                failure = "the normalising monomial differs between primes"
+                continue
             poly = _combine(per_prime, primes, where)
             if poly is None:
                 failure = f"rational reconstruction failed with {count} primes"
                 continue
+            if fixed:
+                poly = sym.restore(poly, oracle.support, oracle.base, runs[0].m0)
+                if isinstance(poly, str):
+                    failure = poly
+                    break
             clock.check_size(sum(len(v) for v in poly.values()), "interpolation")
             expr = _expression(poly, oracle, params)
             failure = _check(expr, poly, oracle, params, rng, model)
@@ -301,6 +349,39 @@ class Interpolation(EliminationMethod):
             clock.check("the check of the interpolated relation")
         raise EliminationError(f"the interpolated relation failed its exact check ({failure})", where=where,
                                fix=f"try another seed, or --method {self.engine} with symbolic parameters")
+
+
+class _Reduced:
+    """The oracle with the parameters ``fixed`` (indices) set to 1: the interpolation sees the others only."""
+
+    def __init__(self, oracle, n: int, fixed: list[int]):
+        self.oracle, self.n, self.fixed = oracle, n, set(fixed)
+
+    def full(self, theta) -> tuple[int, ...]:
+        it = iter(theta)
+        return tuple(1 if j in self.fixed else int(next(it)) for j in range(self.n))
+
+    def mod(self, theta, p: int) -> list[int]:
+        return self.oracle.mod(self.full(theta), p)
+
+    @property
+    def support(self):
+        return self.oracle.support
+
+    @property
+    def base(self):
+        return self.oracle.base
+
+
+def _occurrences(model, problem, params) -> list[str]:
+    """The parameters by decreasing number of terms they occur in (the first are fixed by a symmetry)."""
+    count = {q: 0 for q in params}
+    for name in problem.equations:
+        for term in sp.Add.make_args(sp.expand(model.equation(name).residual)):
+            for q in params:
+                if term.has(constant(q)):
+                    count[q] += 1
+    return sorted(params, key=lambda q: (-count[q], q))
 
 
 class _Zippel:
@@ -319,7 +400,7 @@ class _Zippel:
                 return v
 
     def values(self, theta) -> list[int]:
-        return [c % self.p for c in self.oracle(theta)]
+        return self.oracle.mod(theta, self.p)
 
     def normalised(self, theta) -> list[int]:
         """``g_m(θ) = c_m / c_m0 · Π θ_i^e_i`` mod p."""
@@ -541,7 +622,7 @@ def _check(expr, poly, oracle: _Oracle, params, rng: random.Random, model) -> st
     theta = tuple(rng.randint(LOW, HIGH) for _ in params)
     while theta in oracle.cache:
         theta = tuple(rng.randint(LOW, HIGH) for _ in params)
-    fresh = oracle(theta)
+    fresh, modulus = oracle.fresh(theta)
     ours = []
     for m in range(len(oracle.support)):
         v = 0
@@ -551,8 +632,11 @@ def _check(expr, poly, oracle: _Oracle, params, rng: random.Random, model) -> st
                 t *= x ** k
             v += t
         ours.append(v)
+    if modulus is not None:
+        ours = [v % modulus for v in ours]
     m0 = next(i for i, c in enumerate(fresh) if c)
-    if any(a * fresh[m0] != b * ours[m0] for a, b in zip(ours, fresh)):
+    if any((a * fresh[m0] - b * ours[m0]) % (modulus or 0) if modulus else a * fresh[m0] != b * ours[m0]
+           for a, b in zip(ours, fresh)):
         return "at a fresh parameter point it is not proportional to the engine's relation there"
     from ..check import vanishes
     res = vanishes(model, expr, seed=7, points=2)

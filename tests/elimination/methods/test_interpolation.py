@@ -39,7 +39,10 @@ def test_interpolated_relation_is_the_symbolic_one(system):
     method = Interpolation()
     got = method.eliminate(p, Budget(seconds=60))
     assert got == Derivation().eliminate(p, Budget(seconds=60))
-    assert method.points > 4  # it did interpolate, from specialised eliminations
+    assert method.points > 2  # it did interpolate, from specialised eliminations (beyond the two support points)
+    plain = Interpolation(symmetries=False)
+    assert plain.eliminate(p, Budget(seconds=60)) == got
+    assert plain.points >= method.points  # a scaling symmetry only saves points
 
 
 def test_the_normalising_exponent_is_found():
@@ -122,7 +125,7 @@ def test_the_time_budget_holds():
 def test_options_and_provenance():
     assert REGISTRY["interpolation"] is Interpolation and Interpolation.whole_model is False
     assert Interpolation().provenance() == {"method": "interpolation", "options": {
-        "engine": "derivation", "max_points": 4000, "primes": 2, "seed": 0}}
+        "engine": "derivation", "max_points": 4000, "primes": 2, "seed": 0, "symmetries": True}}
     with pytest.raises(ValueError, match="engine must be one of"):
         Interpolation(engine="interpolation")
     with pytest.raises(ValueError, match="engine must be one of"):
