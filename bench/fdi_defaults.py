@@ -11,6 +11,7 @@ separate fault-free record (``--calibrate``). Peak memory (ru_maxrss) is printed
 from __future__ import annotations
 
 import argparse
+import math
 import resource
 import sys
 import time
@@ -42,7 +43,13 @@ def main(argv=None) -> int:
     ap.add_argument("--modes", default="model,calibrate", help="calibrations: model (default), calibrate")
     ap.add_argument("--bundle", default=None, help="ARR bundle JSON (default: derive)")
     ap.add_argument("--snr-db", type=float, default=50.0)
+    ap.add_argument("--no-transient-zones", action="store_true",
+                    help="one threshold for the whole record (the transient zones of fdi.transients never used): "
+                    "the detector before issue 14's zones, for comparison")
     a = ap.parse_args(argv)
+    if a.no_transient_zones:
+        from rpinn.elimination.fdi import transients
+        transients.GAIN = math.inf
     model = load("friction")
     bundle = ArrBundle.read(a.bundle) if a.bundle else model.derive()
     gen = ResidualGenerator(bundle)

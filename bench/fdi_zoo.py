@@ -16,7 +16,8 @@ Fault sizes (from a noise-free nominal record of the model, seed 0):
   equation balances: ``U``, ``R*i``, ``Ke*w1`` for ``L*der(i) = U - R*i - Ke*w1``).
 
 A positive step that drives the model out of its valid region is tried with the opposite sign
-(shown as ``-``); ``x`` where neither can be simulated.
+(shown as ``-``); ``x`` where neither can be simulated. ``SIZE_OVERRIDES`` replaces the rule's size
+where the physics cannot see it (the CSTR's ``f_feed``: docs/fdi.md, "Transient zones").
 
     .venv/bin/python bench/fdi_zoo.py                          # every model, 10 seeds (slow)
     .venv/bin/python bench/fdi_zoo.py --models cstr_arrhenius --seeds 3 --configs base
@@ -46,6 +47,12 @@ EQUATION_FRACTION = 0.2
 #: Record configurations: (name, length factor, sampling-interval factor) on the model's simulation section.
 CONFIGS = {"base": (1.0, 1.0), "long": (3.0, 1.0), "fast": (1.0, 0.5)}
 SWEEP = 6          # halvings tried below the chosen size
+#: (model, fault) -> size, where the scale rule gives a size whose effect no noise-level test can see. The CSTR's
+#: feed-concentration fault (0.030 mol/(L min) by the rule) reaches the measured temperature only through the
+#: reaction term: its largest effect on the normalised residual is 1.3 noise sigma on the base record (`--explain`),
+#: below the floor of 6 at any threshold; it is detected from 0.12 (issue 14's transient zones), so the example
+#: uses twice that (systems/cstr_arrhenius.yaml, faults).
+SIZE_OVERRIDES = {("cstr_arrhenius", "f_feed"): 0.24}
 SYSTEMS = Path(__file__).resolve().parent.parent / "systems"
 
 
@@ -91,6 +98,9 @@ def fault_sizes(model) -> dict[str, float]:
             v = np.abs(np.broadcast_to(np.asarray(f(*[values[n] for n in names]), dtype=float), sim.t.shape))
             mags.append(v)
         sizes[fault] = EQUATION_FRACTION * float(np.median(np.max(mags, axis=0))) if mags else float("nan")
+    for (name, fault), size in SIZE_OVERRIDES.items():
+        if name == base.name and fault in sizes:
+            sizes[fault] = size
     return sizes
 
 
@@ -170,7 +180,13 @@ def main(argv=None) -> int:
     ap.add_argument("--explain", action="store_true",
                     help="per fault and ARR: the fault's effect on the normalised residual vs the threshold "
                     "(default calibration, seed 2; no sweep, no fault-free seeds)")
+    ap.add_argument("--no-transient-zones", action="store_true",
+                    help="one threshold for the whole record (the transient zones of fdi.transients never used): "
+                    "the detector before issue 14's zones, for comparison")
     a = ap.parse_args(argv)
+    if a.no_transient_zones:
+        from rpinn.elimination.fdi import transients
+        transients.GAIN = math.inf
     if a.explain:
         for name in (a.models.split(",") if a.models else models_with_faults()):
             for cname in [c for c in a.configs.split(",") if c]:

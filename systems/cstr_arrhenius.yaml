@@ -8,7 +8,8 @@ description: >
   y = T - Tr (CA is not: with CA measured too, the MSO that eliminates T through the exponential
   gives a relation of some 10^5 terms). The exponential makes it non-polynomial: the twin
   introduces one differential variable e = exp(...) with T^2*der(e) = ER*e*der(T). The one ARR
-  is of order 3 in y; at 50 dB it detects large cooling faults only (f_cool of 10-20 K/min).
+  is of order 3 in y; at 50 dB the thermal runaway of the default record needs transient zones
+  (docs/fdi.md), with which it detects f_T from 0.18 K and f_cool from 2.6 K/min.
   The learned parameters are the activation temperature ER and the heat-transfer rate h; kr is
   known: a factor in front of exp() is not identifiable from the ARRs, because der(e) = e*G'
   defines e = exp(g) only up to a constant factor (docs/polynomialisation.md, Limits).
@@ -35,6 +36,10 @@ equations:
   e1: der(CA) = qV*(CAf - CA) - kr*exp(-ER*(1/T - 1/Tr))*CA
   e2: der(T) = qV*(Tf - T) + J*kr*exp(-ER*(1/T - 1/Tr))*CA - h*(T - Tc0 - v)
 faults:
+  # Sizes of the example (bench/fdi_zoo.py, 50 dB; docs/fdi.md, "Transient zones"): f_T 11.6 K, f_cool
+  # 10.5 K/min, f_feed 0.24 mol/(L min). f_feed reaches the measured temperature only through the reaction
+  # term: at the zoo's scale rule (0.030) its effect stays below 1.3 noise sigma, which no threshold can see;
+  # it is detected from 0.12 (base record), so the example uses 0.24.
   f_feed: e1     # feed concentration fault
   f_cool: e2     # cooling fault (fouling)
   f_T: y         # temperature sensor fault

@@ -15,6 +15,9 @@ not show (another noise realisation, slightly different operating points).
 An ARR *alarms* when ``|z_j| > threshold_j`` holds for ``persistence``
 consecutive valid samples (default 1); its first alarm time is the sample
 completing that run. Plots show ``|z_j| / threshold_j`` (1 is the threshold).
+Where a fast transient's smoothing bias sets ``threshold_j``, transient zones
+(:mod:`~rpinn.elimination.fdi.transients`) calibrate it outside them and let a
+shorter window's residual, with its own threshold, decide inside them.
 
 A normalised threshold is never below :data:`MIN_THRESHOLD` noise standard
 deviations (a calibration record that fits the model exactly does not make
@@ -77,8 +80,11 @@ class Calibration:
     def rule(self) -> str:
         stat = "|r / sigma_r|" if self.normalised else "|r|"
         floor = f" (at least {MIN_THRESHOLD:g})" if self.normalised else ""
+        zoned = sorted(n for n, th in self.thresholds.items() if th.transient)
         return (f"threshold = {self.margin:g} x {self.quantile:g}-quantile of {stat} on fault-free data{floor}"
-                f"{'' if self.persistence <= 1 else f'; alarm after {self.persistence} samples in a row'}")
+                f"{'' if self.persistence <= 1 else f'; alarm after {self.persistence} samples in a row'}"
+                + (f"; {', '.join(zoned)}: outside transient zones, the same rule on a shorter window's residual "
+                   "in them (docs/fdi.md, Transient zones)" if zoned else ""))
 
     def to_dict(self) -> dict[str, Any]:
         return {"quantile": self.quantile, "margin": self.margin, "persistence": self.persistence,

@@ -40,7 +40,7 @@ import numpy as np
 
 from . import kernels as K
 from .residuals import ResidualGenerator, Residuals
-from .thresholds import MIN_THRESHOLD, Calibration, Threshold
+from .thresholds import MIN_THRESHOLD, SUSPECT_RATIO, Calibration, Threshold
 
 #: ``|r_w - r_2w| / sigma_r`` above this: the window's smoothing bias exceeds what noise explains.
 ZONE_LEVEL = 6.0
@@ -149,6 +149,7 @@ def calibrate_transients(generator: ResidualGenerator, cal: Calibration,
         return cal
     q, margin = cal.quantile, cal.margin
     thresholds = dict(cal.thresholds)
+    warnings = list(cal.warnings)
     for window, degree, names in auto_groups(generator):
         cands = [n for n in names if n in thresholds and thresholds[n].threshold >= GAIN * MIN_THRESHOLD]
         if not cands:
@@ -214,10 +215,14 @@ def calibrate_transients(generator: ResidualGenerator, cal: Calibration,
                 transient={"window": int(window), "zone_window": 2 * int(window) + 1, "short_window": int(ws),
                            "short_threshold": short_thr, "record_threshold": old.threshold,
                            "calibration_zone_fraction": frac})
+            # the warning that the calibration data lie far above noise was about the record-wide quantile,
+            # which the zones explain; it stays when the samples outside them are far above noise too
+            if thr_out / margin <= SUSPECT_RATIO * MIN_THRESHOLD:
+                warnings = [w for w in warnings if not w.startswith(f"{name}: the calibration data reach")]
     if thresholds == cal.thresholds:
         return cal
     return Calibration(thresholds=thresholds, quantile=cal.quantile, margin=cal.margin, persistence=cal.persistence,
-                       source=cal.source, normalised=cal.normalised, warnings=list(cal.warnings))
+                       source=cal.source, normalised=cal.normalised, warnings=warnings)
 
 
 def with_zones(generator: ResidualGenerator, res: Residuals, data: Any, cal: Calibration) -> Residuals:
