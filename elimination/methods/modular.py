@@ -16,12 +16,12 @@ derivatives) are kept: a resultant of this kind carries extraneous factors
 (the leading coefficients, the denominator ``D``) that do not vanish there;
 without this pruning the next resultants are identically zero or huge.
 
-The order of the states is chosen once, at the first point: at each step the
-state whose step is cheapest by the cost estimate of :mod:`.derivation`
-(``Σ_q len(p)^deg_x q · len(q)^deg_x p``) is eliminated next; later points
-replay the same order. On SIWR this order costs about 40 ms a point
-(``I, W, R, S``), against 7 s for ``I, S, W, R`` (an intermediate of 79 000
-terms).
+The order of the states is chosen once, at the first point: at each step
+every state whose step is within 10x of the cheapest by the cost estimate of
+:mod:`.derivation` (``Σ_q len(p)^deg_x q · len(q)^deg_x p``) is eliminated on
+trial and the one that leaves the fewest terms is kept; later points replay
+the same order. On SIWR a good order costs about 45 ms a point (``I, W, R,
+S``), a bad one 7 s (``I, S, W, R``: an intermediate of 79 000 terms).
 
 This is the single-output projection of Dong, Goodbrake, Harrington and
 Pogudin (the io-equation is the relation among ``y, …, y^(n)`` expressed by
@@ -226,23 +226,12 @@ class LieProjection:
         while todo:
             self.clock.check("the modular elimination")
             if order is None:
-                i = self._cheapest(alive, todo)
+                i, alive = self._lookahead(alive, todo, names, pts)
             else:
                 i = order[len(chosen)]
+                alive = self._step(alive, i, names, pts)
             todo.remove(i)
             chosen.append(i)
-            occ = [q for q in alive if int(q.degrees()[i]) > 0]
-            if not occ:
-                continue
-            rest = [q for q in alive if int(q.degrees()[i]) == 0]
-            piv = min(occ, key=lambda q: (int(q.degrees()[i]), len(q)))
-            new = []
-            for q in occ:
-                if q is piv:
-                    continue
-                r = q.resultant(piv, names[i])
-                new.append(self._prune(r, pts))
-            alive = rest + new
         if self.schedule is None:
             self.schedule = chosen
         alive = [q for q in alive if not q.is_zero()]
@@ -268,20 +257,44 @@ class LieProjection:
         ys = [int(Nk(*full)) * pow(dinv, ek, p) % p for Nk, ek in zip(Ns, self.e)]
         return xu + ys
 
+    def _step(self, alive, i, names, pts):
+        """Eliminate state ``i``: resultants with the pivot of lowest degree (then fewest terms), pruned."""
+        occ = [q for q in alive if int(q.degrees()[i]) > 0]
+        if not occ:
+            return alive
+        rest = [q for q in alive if int(q.degrees()[i]) == 0]
+        piv = min(occ, key=lambda q: (int(q.degrees()[i]), len(q)))
+        new = []
+        for q in occ:
+            if q is not piv:
+                self.clock.check("the modular elimination")
+                new.append(self._prune(q.resultant(piv, names[i]), pts))
+        return rest + new
+
     @staticmethod
-    def _cheapest(alive, todo):
-        best, key = None, None
-        for i in todo:
-            occ = [q for q in alive if int(q.degrees()[i]) > 0]
-            if not occ:
-                return i
-            piv = min(occ, key=lambda q: (int(q.degrees()[i]), len(q)))
-            dp = int(piv.degrees()[i])
-            cost = sum(len(piv) ** int(q.degrees()[i]) * len(q) ** dp for q in occ if q is not piv)
-            k = (cost, i)
-            if key is None or k < key:
-                best, key = i, k
-        return best
+    def _estimate(alive, i) -> int:
+        """The cost estimate of :mod:`.derivation` for eliminating state ``i`` next."""
+        occ = [q for q in alive if int(q.degrees()[i]) > 0]
+        if not occ:
+            return 0
+        piv = min(occ, key=lambda q: (int(q.degrees()[i]), len(q)))
+        dp = int(piv.degrees()[i])
+        return sum(len(piv) ** int(q.degrees()[i]) * len(q) ** dp for q in occ if q is not piv)
+
+    def _lookahead(self, alive, todo, names, pts):
+        """The next state (first point only): every state whose step's estimate is within 10x of the
+        cheapest is eliminated on trial; the one that leaves the fewest terms is kept."""
+        est = {i: self._estimate(alive, i) for i in todo}
+        low = min(est.values())
+        best = None
+        for i in sorted(todo, key=lambda i: (est[i], i)):
+            if est[i] > 10 * max(low, 1):
+                continue
+            after = self._step(alive, i, names, pts)
+            key = (sum(len(q) for q in after), est[i], i)
+            if best is None or key < best[0]:
+                best = (key, i, after)
+        return best[1], best[2]
 
     def _prune(self, r, pts):
         """The product of the irreducible factors of ``r`` that vanish at both points (module docstring)."""
