@@ -70,7 +70,7 @@ class FitConfig:
     arrs: list | None = None
     hidden: tuple = DEFAULT_HIDDEN
     segments: bool = True
-    max_features: int | None = 4
+    max_features: int | None = 2
     jump_conditions: bool = True
     time_only: bool = True
     engine: object = "taylor"

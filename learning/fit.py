@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
 import torch
 
 from rpinn.elimination.arr import ArrBundle
@@ -36,7 +37,7 @@ from .parameters import FittedParameters
 from .refinement import annotate
 from .result import FitResult
 from .select import select_arrs
-from .series import from_data
+from .series import from_data, noise_level
 
 
 def fit(bundle: ArrBundle, data, config: FitConfig | None = None, *, progress=None) -> FitResult:
@@ -247,6 +248,28 @@ def _join_counts(bundle, roles, config, order):
     return {n: min(c, cap) for n, c in counts.items()}
 
 
+#: a noise level below this fraction of a signal's standard deviation (120 dB) is the smooth signal's own
+#: differences, not noise: the record counts as noise-free (no misfit ratio)
+NOISE_FREE = 1e-6
+
+
+def _misfits(series, names, fitted_np) -> dict:
+    """Per fitted signal: the surrogate's RMS misfit to the samples over the noise level estimated from
+    the samples themselves (:func:`~rpinn.learning.series.noise_level`, within segments); about 1 when the
+    networks fit the record to its noise, well above 1 when they underfit it (then the derivatives the ARRs
+    see are off by more than the noise explains, and the R-PINN estimates with them: ``docs/learning.md``,
+    "Where it fails"). None where the samples show no noise (below :data:`NOISE_FREE`: a noise-free record)."""
+    out = {}
+    pieces = series.segments()
+    for j, n in enumerate(names):
+        x = np.asarray(series.signals[n], float)
+        sigma = noise_level(x, pieces)
+        rms = float(np.sqrt(np.mean((fitted_np[:, j] - x) ** 2)))
+        spread = float(np.std(x)) if x.size else 0.0
+        out[n] = rms / sigma if sigma > NOISE_FREE * spread and sigma > 0.0 else None
+    return out
+
+
 def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
             arrs, loss_r, jc):
     with torch.no_grad():
@@ -260,7 +283,8 @@ def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay,
                "arr_evaluation": "monomial basis" if loss_r.poly is not None else "closures",
                "jump_conditions": len(jc.bounds) if jc is not None else 0,
                "jump_times": list(lay.series.jumps), "system": bundle.system, "stopped": trainer.stopped,
-               "parameters_converged": trainer.converged}
+               "parameters_converged": trainer.converged,
+               "surrogate_misfit": _misfits(lay.series, fitted, fitted_np)}
     return FitResult(method="rpinn", estimates=estimates,
                      true={p["name"]: p.get("true") for p in bundle.parameters},
                      seconds=time.perf_counter() - t_start, epochs=trainer.epoch, history=history,

@@ -16,6 +16,7 @@ larger than 8 robust standard deviations of the sample-to-sample changes).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable
 
@@ -26,10 +27,14 @@ from rpinn.elimination.arr import DataError
 
 MIN_SEGMENT_POINTS = 16
 
-MAX_FEATURES = 4
+MAX_FEATURES = 2
 """Most extrema (of any fitted signal) one network is asked to represent: a record with more, e.g.
 eight periods of a forced oscillator, is cut into *windows* between input jumps (a small tanh
-network of time fits two periods well, not eight: the warm-up then stops at the signal's mean)."""
+network of time fits one period well, not eight: the warm-up then stops at the signal's mean).
+It was 4 (two periods): the surrogate then fitted the record only to 2-25x its noise level after
+the warm-up and 1.5-8x after the joint stage, and the second derivative of the forced Duffing
+oscillator's surrogate was 7 % off, its alpha and beta 19 / 16 % (seed 0); with 2, 2.0 / 1.6 %
+(docs/learning.md, "Where it fails")."""
 
 MIN_WINDOW_POINTS = 4 * MIN_SEGMENT_POINTS
 """Fewest samples of a window."""
@@ -183,6 +188,31 @@ def windows(t: np.ndarray, signals: dict[str, np.ndarray], boundaries: list[floa
                 cuts.append(float(t[cut]))
                 last = cut
     return cuts
+
+
+def noise_level(x: np.ndarray, pieces: Iterable[np.ndarray] | None = None, *, order: int = 4) -> float:
+    """Standard deviation of white measurement noise on a densely sampled smooth signal ``x``,
+    from its ``order``-th differences inside each of ``pieces`` (index arrays, e.g. the segments;
+    default the whole record), never across a jump.
+
+    The ``k``-th difference of white noise of deviation ``sigma`` has variance ``C(2k, k) sigma^2``
+    (70 sigma^2 for ``k = 4``), that of a smooth signal ``O(dt^(2k))``; the deviation is taken
+    robustly (1.4826 x the median absolute deviation), so a few steps and outliers do not count.
+    The learning backend compares the surrogate's misfit with it (``outcome.surrogate_misfit``).
+    Returns 0.0 with fewer than ``order + 2`` samples in every piece.
+
+    References
+    ----------
+    Rice, J. (1984). Bandwidth choice for nonparametric regression. Ann. Statist. 12(4), 1215-1230
+    (difference-based variance estimators).
+    """
+    x = np.asarray(x, float)
+    pieces = [np.arange(x.size)] if pieces is None else list(pieces)
+    d = np.concatenate([np.diff(x[idx], n=order) for idx in pieces if len(idx) >= order + 2] or [np.zeros(0)])
+    if d.size == 0:
+        return 0.0
+    mad = float(np.median(np.abs(d - np.median(d))))
+    return 1.4826 * mad / math.sqrt(math.comb(2 * order, order))
 
 
 def _sharp(t, x, tj, *, reach: int = 3, share: float = 0.8) -> bool:

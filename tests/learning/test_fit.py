@@ -33,6 +33,17 @@ def test_rpinn_recovers_lag_parameters(bundle, data):
     assert len(d["history"]["loss"]) == d["epochs"] == r.epochs
     json.loads(r.to_json())
     np.testing.assert_allclose(r.fitted["y"], data.outputs["y"], atol=2e-3)
+    assert r.outcome["surrogate_misfit"] == {"y": None, "u": None}   # exact data: no noise to compare with
+
+
+def test_surrogate_misfit_is_measured_against_the_records_noise_level():
+    """About 1 when the networks fit a noisy record to its noise; far above 1 when they cannot (a
+    network of two units, barely trained): the diagnostic of a biased R-PINN stage (docs/learning.md)."""
+    noisy = lag_data(noise=2e-3, seed=1)
+    good = fit(lag_bundle(), noisy, FitConfig(**SMALL)).outcome["surrogate_misfit"]["y"]
+    poor = fit(lag_bundle(), noisy, FitConfig(**{**SMALL, "hidden": (2,), "warmup_epochs": 1, "warmup_lbfgs": 0,
+                                                   "lbfgs_iters": 0, "epochs": 1})).outcome["surrogate_misfit"]["y"]
+    assert 0.8 < good < 1.3 and poor > 3.0
 
 
 def test_closure_fallback_fits_the_same(bundle, data, monkeypatch):

@@ -78,13 +78,13 @@ def test_output_segments_are_never_too_short(steps, seed):
 
 def test_extrema_and_windows_of_a_long_oscillation():
     """Eight periods of a noisy sine (a forced Duffing oscillator's output, say) give 16 turning
-    points and four windows of two periods, cut on the flanks; an exponential gives none."""
+    points and eight windows of one period, cut on the flanks; an exponential gives none."""
     from rpinn.learning.series import MAX_FEATURES, extrema, windows
     t = np.linspace(0, 40, 4000)
     x = np.sin(2 * np.pi * 0.2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
     assert len(extrema(x)) == 16
     cuts = windows(t, {"y": x}, [])
-    assert len(cuts) == 16 // MAX_FEATURES - 1
+    assert len(cuts) == 16 // MAX_FEATURES - 1 == 7
     assert all(abs(np.sin(2 * np.pi * 0.2 * c)) < 0.05 for c in cuts)        # zero crossings: flanks
     assert windows(t, {"y": np.exp(-t)}, []) == []
 
@@ -105,3 +105,19 @@ def test_a_steep_continuous_flank_is_not_an_output_jump():
     noise = 1e-3 * np.random.default_rng(2).standard_normal(t.size)
     assert from_data(_data(t, {}, {"y": flank + noise}), ["y"], roles={"y": "output"}).jumps == []
     assert from_data(_data(t, {}, {"y": step + noise}), ["y"], roles={"y": "output"}).jumps == [5.0]
+
+
+def test_noise_level_from_differences_within_segments():
+    """The deviation of white noise on a smooth signal, from its 4th differences; a step between two
+    segments (or a few outliers) does not count, and a noise-free signal gives about 0."""
+    from rpinn.learning.series import noise_level
+    t = np.linspace(0, 40, 4000)
+    rng = np.random.default_rng(3)
+    x = np.sin(2 * np.pi * 0.2 * t) + np.where(t < 20, 0.0, 5.0)
+    noisy = x + 0.01 * rng.standard_normal(t.size)
+    noisy[::500] += 1.0                                               # outliers
+    pieces = [np.flatnonzero(t < 20), np.flatnonzero(t >= 20)]
+    assert abs(noise_level(noisy, pieces) / 0.01 - 1) < 0.1
+    assert noise_level(x, pieces) < 1e-6
+    assert noise_level(x) < 1e-6                                     # robust: one step is not noise either
+    assert noise_level(noisy[:4]) == 0.0
