@@ -60,6 +60,10 @@ def write_plots(report: FdiReport, folder: str, faults: list[tuple[str, float]] 
         if masked.any():
             ax.fill_between(t, 0, 1, where=masked, transform=ax.get_xaxis_transform(), color="0.85",
                             label="masked", step="mid")
+        if alarm.transient is not None:
+            zone = report.residuals.zones[name]
+            ax.fill_between(t, 0, 1, where=zone, transform=ax.get_xaxis_transform(), color="orange", alpha=0.15,
+                            label=f"transient zones ({alarm.transient['short_window']}-sample residual)", step="mid")
         for fname, ft in faults:
             ax.axvline(ft, color="k", ls="--", lw=1, label=f"{fname} injected")
         if alarm.first_alarm is not None:

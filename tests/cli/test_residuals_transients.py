@@ -24,14 +24,12 @@ def cstr_records(tmp_path_factory):
     return d
 
 
-def report(path):
-    r = invoke("residuals", "cstr_arrhenius", "--data", str(path), "--format", "json")
+def test_sensor_fault_detected_on_the_fast_record(cstr_records, tmp_path):
+    r = invoke("residuals", "cstr_arrhenius", "--data", str(cstr_records / "f_T.csv"), "--format", "json",
+               "--plots", str(tmp_path / "plots"))
     assert r.returncode == 0, r.stderr
-    return json.loads(r.stdout)
-
-
-def test_sensor_fault_detected_on_the_fast_record(cstr_records):
-    rep = report(cstr_records / "f_T.csv")
+    rep = json.loads(r.stdout)
+    assert (tmp_path / "plots" / "ARR1.png").stat().st_size > 10_000      # the zones drawn, the short statistic in them
     arr = rep["arrs"]["ARR1"]
     assert arr["alarm"] and 4.9 < arr["first_alarm"] < 5.1          # at the fault's onset, not at the runaway
     tr = arr["transient"]
