@@ -438,7 +438,7 @@ def diagnose_chunked(generator: ResidualGenerator, source: ChunkSource | str, ca
                 med = median(sp["ok"]) if sp["ok"].n else 0.0
                 floor = 0.25 * med if med > 0 else 1.0
             floors[k] = floor
-            thr, persist = calibration.thresholds[k].threshold, calibration.persistence
+            thr, persist = calibration.thresholds[k].record_wide, calibration.persistence
             first, peak, run, n_valid = None, -math.inf, 0, 0
             streams = zip(t_all.blocks(), sp["r"].blocks(),
                           sp["scale"].blocks() if floor is not None else iter(lambda: None, 0), sp["valid"].blocks())

@@ -198,7 +198,7 @@ def export_python(generator: ResidualGenerator, calibration: Calibration | None 
         if missing:
             raise FormatError(f"calibration has no threshold for {', '.join(missing)}", where="export",
                               fix="calibrate the same ARRs you export")
-        thresholds: Any = {n: calibration.thresholds[n].threshold for n in generator.names}
+        thresholds: Any = {n: calibration.thresholds[n].record_wide for n in generator.names}
         persistence = calibration.persistence
     else:
         thresholds, persistence = None, 1

@@ -404,8 +404,9 @@ def diagnose(generator: ResidualGenerator, record: Any, calibration: Any = None,
     alarms = detect(res, cal, after=after)
     sig = FaultSignature.from_bundle(generator.bundle, generator.names)
     firsts = [a.first_alarm for a in alarms.values() if a.first_alarm is not None]
+    unzoned = {k: (res.valid[k] & ~res.zones[k]) if res.zones and k in res.zones else res.valid[k] for k in res.names}
     react = reacting({k: res.statistic(k) for k in res.names if not alarms[k].alarm},
-                     res.valid, res.t, min(firsts) if firsts else None,
+                     unzoned, res.t, min(firsts) if firsts else None,
                      {k: th.scale / 1.482602218505602 for k, th in cal.thresholds.items()}) if firsts else []
     diag = isolate({k: v.alarm for k, v in alarms.items()}, sig, react)
     return FdiReport(alarms=alarms, diagnosis=diag, calibration=cal, signature=sig, residuals=res,

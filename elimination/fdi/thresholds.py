@@ -64,6 +64,12 @@ class Threshold:
     #: replaces outside the zones), ``calibration_zone_fraction``; None: one threshold for the whole record
     transient: dict[str, Any] | None = None
 
+    @property
+    def record_wide(self) -> float:
+        """The threshold for a record evaluated without transient zones (the exported module, the
+        out-of-core path): the record-wide one the zones replaced, else ``threshold``."""
+        return float(self.transient["record_threshold"]) if self.transient else self.threshold
+
 
 @dataclass
 class Calibration:
@@ -211,7 +217,7 @@ def detect(residuals: Residuals, calibration: Calibration, *, after: float | Non
         if th.transient and zone is None:
             # zones calibrated, but not computed on this record (e.g. residuals evaluated elsewhere):
             # the record-wide threshold they replaced holds everywhere
-            thr = float(th.transient["record_threshold"])
+            thr = th.record_wide
         if zone is None:
             first = K.first_alarm(residuals.t, r, valid, thr, calibration.persistence)
             peak = float(np.max(np.abs(r[valid])) / thr) if np.any(valid) else 0.0

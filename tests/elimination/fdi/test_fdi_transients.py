@@ -76,6 +76,11 @@ def test_detect_and_the_stored_form(cstr):
     assert 0 < info["desensitised"] < 0.5 and any(lo < 6.0 < hi for lo, hi in info["zones"])
     quiet = detect(T.with_zones(gen, gen.evaluate(rec), rec, again), again)["ARR1"]
     assert not quiet.alarm and quiet.peak_ratio < 1
+    # without zones (the exported module, the out-of-core path) the record-wide threshold is the one used
+    from rpinn.elimination.fdi import export_python
+    wide = again.thresholds["ARR1"].record_wide
+    assert wide == again.thresholds["ARR1"].transient["record_threshold"] > 4 * again.thresholds["ARR1"].threshold
+    assert f"'ARR1': {wide!r}" in export_python(gen, again)
 
 
 def test_halvings_and_dilation():
