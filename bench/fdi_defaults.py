@@ -57,7 +57,7 @@ def main(argv=None) -> int:
     modes = [m for m in a.modes.split(",") if m]
     print(f"friction drive, {len(gen.names)} ARRs, {a.snr_db:g} dB, faults at mid-record")
     print(f"{'length':>7} {'samples':>9} {'calibration':<11} {'window':>6} {'faults found/isolated':<28} "
-          f"{'false alarms':>12} {'s/record':>8}")
+          f"{'false alarms':>12} {'zones':>5} {'s/record':>8}")
     for length in (float(x) for x in a.lengths.split(",")):
         nominal = None
         for mode in modes:
@@ -78,18 +78,20 @@ def main(argv=None) -> int:
                 runs += 1
                 hit = any(x.alarm for x in rep.alarms.values())
                 found.append(f + ("" if not hit else "+" if list(rep.diagnosis.diagnosis) == [f] else "?"))
-            alarms = 0
+            alarms, zoned = 0, 0
             for seed in range(a.seeds):
                 sim = simulate(model, seed=a.first_seed + seed, t_end=length, snr_db=a.snr_db)
                 rep = diagnose(gen, record(sim), cal, model=model)
                 runs += 1
                 alarms += any(x.alarm for x in rep.alarms.values())
+                zoned += any(x.transient is not None for x in rep.alarms.values())
             dt = (time.perf_counter() - t0) / max(runs, 1)
             w = window if not isinstance(window, dict) else ",".join(str(v) for v in dict.fromkeys(window.values()))
             print(f"{length:>6g}s {len(sim.t):>9} {mode:<11} {str(w):>6} {' '.join(found):<28} "
-                  f"{alarms:>5} of {a.seeds:<4} {dt:>8.2f}", flush=True)
+                  f"{alarms:>5} of {a.seeds:<4} {zoned:>5} {dt:>8.2f}", flush=True)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"(f+: detected and isolated, f?: detected, not isolated, f: missed, fx: not simulable)  peak memory {rss:.0f} MB")
+    print(f"(f+: detected and isolated, f?: detected, not isolated, f: missed, fx: not simulable; zones: fault-free "
+          f"records diagnosed with transient zones)  peak memory {rss:.0f} MB")
     return 0
 
 

@@ -214,7 +214,7 @@ def main(argv=None) -> int:
               + ", ".join(f"{f}={s:.3g}" for f, s in sizes.items())
               + f"  [derived in {time.perf_counter() - t0:.1f} s]")
         print(f"  {'config':<6} {'samples':>8} {'calibration':<11} {'window':>9} "
-              f"{'faults (smallest detected size)':<58} {'false alarms':>12} {'s/rec':>6}")
+              f"{'faults (smallest detected size)':<58} {'false alarms':>12} {'zones':>5} {'s/rec':>6}")
         for cname in [c for c in a.configs.split(",") if c]:
             lf, df = CONFIGS[cname]
             t_end, dt = float(sim_spec["t_end"]) * lf, float(sim_spec["dt"]) * df
@@ -263,20 +263,22 @@ def main(argv=None) -> int:
                                     break
                         label += f"({smallest:.2g})" if smallest is not None else f"(>{size * 16:.2g})"
                     shown.append(label)
-                alarms = 0
+                alarms, zoned = 0, 0
                 for seed in range(a.seeds):
                     sim = simulate(model, seed=100 + seed, **sim_kw)
                     rep = diagnose(gen, record(sim), cal, model=model)
                     runs += 1
                     window = rep.residuals.differentiator.get("window")
                     alarms += any(x.alarm for x in rep.alarms.values())
+                    zoned += any(x.transient is not None for x in rep.alarms.values())
                 per = (time.perf_counter() - start) / max(runs, 1)
                 w = window if not isinstance(window, dict) else ",".join(str(v) for v in dict.fromkeys(window.values()))
                 print(f"  {cname:<6} {len(sim.t):>8} {mode:<11} {str(w):>9} {' '.join(shown):<58} "
-                      f"{alarms:>5} of {a.seeds:<4} {per:>6.2f}", flush=True)
+                      f"{alarms:>5} of {a.seeds:<4} {zoned:>5} {per:>6.2f}", flush=True)
     print("\n(f+: detected and isolated; f=: detected, diagnosed as its class of structurally equivalent faults; "
           "f?: detected, not isolated; f: missed; fx: not simulable; f-: injected with the negative sign; "
-          "(s): the smallest size of the halving sweep still detected)")
+          "(s): the smallest size of the halving sweep still detected; zones: fault-free records diagnosed with "
+          "transient zones)")
     return 0
 
 
