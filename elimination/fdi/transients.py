@@ -4,7 +4,7 @@ A Savitzky-Golay window long enough to average the noise away cannot follow a tr
 than itself (the CSTR's thermal runaway: 45 K in 50 samples under an 801-sample window). There
 the normalised residual holds the smoothing bias, hundreds of noise standard deviations, and a
 record-wide threshold calibrated on such records is charged to every sample
-(docs/fdi.md, "Transient zones (issue 14)").
+(docs/fdi.md, "Transient zones: the CSTR's runaway (issue 14)").
 
 A transient zone of an ARR is where its residual at the record's window ``w`` differs from the
 residual at the longer window ``2w + 1`` by more than :data:`ZONE_LEVEL` noise standard
