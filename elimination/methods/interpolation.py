@@ -90,6 +90,7 @@ from ..canonical import canonical
 from ..jets import constant
 from .base import REGISTRY, EliminationMethod, EliminationProblem, register
 from .modular_scaling import scalings
+from .modular_sparse import ben_or_tiwari
 
 __all__ = ["Interpolation", "InterpolationOptions", "PRIMES", "rational_reconstruction"]
 
@@ -177,27 +178,34 @@ class InterpolationOptions:
     ----------
     engine : str
         The registered method run at each specialised point (``derivation``,
-        ``groebner``, ``ritt``).
+        ``groebner``, ``ritt``), or ``modular``: :class:`~.modular.LieProjection`, the io-equation of an explicit
+        single-output ODE problem modulo 31-bit primes (with Ben-Or–Tiwari interpolation,
+        :mod:`.modular_sparse`, instead of Zippel's).
+    primes : int
+        Primes used at first (more are added when the check fails: up to 8 62-bit primes, two at
+        a time, for the integer engines; up to 15 31-bit primes, one at a time, for ``modular``);
+        0: 2 for the integer engines, 1 for ``modular``.
+    symmetries : bool
+        Fix parameters by scaling symmetries (:mod:`.modular_scaling`) and restore their exponents
+        from the weights.
     seed : int
         Seed of the random parameter points.
     max_points : int
         Most engine calls (specialised eliminations) per problem.
-    primes : int
-        Word-size primes used at first (more are added, up to 8, when the check fails).
     """
 
     engine: str = "derivation"
     seed: int = 0
     max_points: int = 4000
-    primes: int = 2
+    primes: int = 0
     symmetries: bool = True
 
     def __post_init__(self):
         if self.engine != MODULAR and (self.engine == "interpolation" or self.engine not in REGISTRY):
             able = sorted([n for n in REGISTRY if n != "interpolation"] + [MODULAR])
             raise ValueError(f"Interpolation.engine must be one of {', '.join(able)}, got {self.engine!r}")
-        if self.max_points < 4 or not 1 <= self.primes <= len(PRIMES):
-            raise ValueError(f"Interpolation needs max_points >= 4 and 1 <= primes <= {len(PRIMES)}, got "
+        if self.max_points < 4 or not 0 <= self.primes <= len(PRIMES):
+            raise ValueError(f"Interpolation needs max_points >= 4 and 0 <= primes <= {len(PRIMES)}, got "
                              f"{self.max_points!r}, {self.primes!r}")
 
 
@@ -323,11 +331,23 @@ class Interpolation(EliminationMethod):
         self.fixed = [params[j] for j in fixed]
         reduced = _Reduced(oracle, len(params), fixed) if fixed else oracle
         free = [q for j, q in enumerate(params) if j not in fixed]
-        # the modular oracle keeps its last prime for the check at a fresh point
-        for count in range(self.primes, len(all_primes) + (self.engine != MODULAR), 2):
+        # the integer engines: 2, 4, ... 62-bit primes (Zippel); the modular engine: 1, 2, ... 31-bit primes
+        # (Ben-Or–Tiwari, each prime costs a full run), its last prime kept for the check at a fresh point
+        if self.engine == MODULAR:
+            counts = range(self.primes or 1, len(all_primes))
+        else:
+            counts = range(self.primes or 2, len(all_primes) + 1, 2)
+        runs, per_prime = [], []
+        for count in counts:
             primes = all_primes[:count]
-            runs = [_Zippel(reduced, free, p, self.seed, clock) for p in primes]
-            per_prime = [z.run() for z in runs]
+            for p in primes[len(runs):]:
+                z = _Zippel(reduced, free, p, self.seed, clock)
+                if self.engine == MODULAR:
+                    z.lines()
+                    per_prime.append(ben_or_tiwari(z, len(oracle.support)))
+                else:
+                    per_prime.append(z.run())
+                runs.append(z)
             if len({z.m0 for z in runs}) > 1:
                 failure = "the normalising monomial differs between primes"
                 continue
