@@ -84,7 +84,7 @@ from math import gcd, isqrt, lcm
 import flint
 import sympy as sp
 
-from ..arr import EliminationError
+from ..arr import BudgetExceededError, EliminationError
 from ..budget import Budget, Clock, budget_exceeded
 from ..canonical import canonical
 from ..jets import constant
@@ -309,7 +309,7 @@ class Interpolation(EliminationMethod):
         used = set().union(*(model.equation(e).residual.free_symbols for e in problem.equations))
         params = sorted(p for p in model.parameters if constant(p) in used)
         engine = REGISTRY[self.engine]() if self.engine != MODULAR else None
-        self.points = 0
+        self.points, self.progress = 0, ""
         if not params and engine is not None:  # nothing to interpolate: the one "specialisation" is the problem
             self.points = 1
             return engine.eliminate(problem, budget)
@@ -325,6 +325,20 @@ class Interpolation(EliminationMethod):
         second = tuple(rng.randint(LOW, HIGH) for _ in params)
         oracle(first)
         oracle(second)  # the support must be stable (the oracle raises otherwise)
+        try:
+            return self._interpolate(problem, params, oracle, all_primes, rng, clock, where)
+        except BudgetExceededError as exc:  # say how large the relation is, and how far the interpolation got
+            size = len(oracle.support)
+            degree = max(sum(m) for m in oracle.support)
+            got = self.progress
+            self.points = len(oracle.cache)
+            raise BudgetExceededError(f"{exc.what}; at a specialised parameter point the relation has {size} "
+                                      f"monomials in the signal jets (total degree {degree})"
+                                      + (f"; {got}" if got else ""), file=exc.file, where=exc.where,
+                                      fix=exc.fix) from None
+
+    def _interpolate(self, problem, params, oracle, all_primes, rng, clock, where):
+        model = problem.model
         failure = ""
         sym = scalings(problem, params, prefer=_occurrences(model, problem, params)) if self.symmetries else None
         fixed = sym.fixed if sym is not None else []
@@ -344,7 +358,10 @@ class Interpolation(EliminationMethod):
                 z = _Zippel(reduced, free, p, self.seed, clock)
                 if self.engine == MODULAR:
                     z.lines()
-                    per_prime.append(ben_or_tiwari(z, len(oracle.support)))
+                    try:
+                        per_prime.append(ben_or_tiwari(z, len(oracle.support)))
+                    finally:
+                        self.progress = getattr(z, "progress", "")
                 else:
                     per_prime.append(z.run())
                 runs.append(z)

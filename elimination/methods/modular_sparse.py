@@ -82,6 +82,7 @@ def ben_or_tiwari(z, size: int):
         if i < check_at:
             continue
         check_at = max(check_at + 1, int(check_at * 1.25))
+        low = 0  # the most terms an unfinished coefficient has at least
         for m in range(size):
             if m in done:
                 continue
@@ -91,6 +92,11 @@ def ben_or_tiwari(z, size: int):
             lam = ctx.minpoly(seqs[m])
             if 2 * lam.degree() + MARGIN <= len(seqs[m]):
                 done[m] = lam
+            else:
+                low = max(low, lam.degree())
+        terms = sum(lam.degree() for lam in done.values() if lam is not None)
+        z.progress = (f"Ben-Or–Tiwari modulo {p}: {len(done)} of {size} coefficients finished after {i} points "
+                      f"({terms} terms)" + (f", an unfinished one has at least {low} terms" if low else ""))
     z.bt_points = i
     out = []
     for m in range(size):

@@ -126,3 +126,10 @@ def test_a_wrong_weight_is_caught(monkeypatch):
     monkeypatch.setattr(S.Scalings, "jet_weight", skewed)
     with pytest.raises(EliminationError, match="failed its exact check"):
         Interpolation(engine="modular").eliminate(problem("two_compartment"))
+
+
+def test_a_budget_failure_says_how_large_the_relation_is():
+    from rpinn.elimination.arr import BudgetExceededError
+    with pytest.raises(BudgetExceededError, match=r"more than 12 specialised eliminations needed; at a specialised "
+                       r"parameter point the relation has \d+ monomials in the signal jets \(total degree \d+\)"):
+        Interpolation(engine="modular", max_points=12).eliminate(problem("rosenzweig_macarthur"))
