@@ -5,6 +5,8 @@ Usage::
     .venv/bin/python bench/hard_msos.py                       # hiv and crn, every MSO, 20 s cap
     .venv/bin/python bench/hard_msos.py --models hiv --msos MSO3 --cap 20
     .venv/bin/python bench/hard_msos.py --integer             # parameters replaced by integers
+    .venv/bin/python bench/hard_msos.py --models siwr pharm hiv crn --sizes     # relation sizes, modular engine
+    .venv/bin/python bench/hard_msos.py --models siwr --methods interpolation/modular --cap 60
 
 Each run is a forked child killed at ``--cap`` seconds (the method's own time
 budget is the same cap; the term budget is the default 50 000). Columns: wall
@@ -15,6 +17,12 @@ a fixed random integer in 2..9 (seed 7) before structural analysis, which
 shows how much of a relation's size is due to the symbolic parameters.
 DifferentialAlgebra (``bench/da_oracle.py``, Boulier's BLAD, ``singsol='none'``,
 the ranking of ritt) is given the same cap and the MSO's equations.
+``interpolation/modular`` is interpolation with its modular engine
+(``Interpolation(engine="modular")``: explicit single-output ODE problems).
+``--sizes`` runs only the modular engine once per MSO, at one random integer
+parameter point modulo a 31-bit prime, and prints the size of the relation
+there: monomials in the signal jets and total degree (how large the relation
+is before its coefficients become polynomials in the parameters).
 """
 from __future__ import annotations
 
@@ -98,7 +106,11 @@ def main(argv=None):
     ap.add_argument("--methods", nargs="*", default=list(METHODS) + ["DA"])
     ap.add_argument("--cap", type=float, default=20.0, help="seconds per run (the methods' time budget)")
     ap.add_argument("--integer", action="store_true", help="parameters replaced by integers")
+    ap.add_argument("--sizes", action="store_true", help="only the relation's size at one specialised point "
+                    "(modular engine)")
     args = ap.parse_args(argv)
+    if args.sizes:
+        return sizes(args)
     print(f"{'model':<8} {'mso':<5} {'method':<10} {'wall s':>7} {'cpu s':>7}  result")
     for name in args.models:
         path = HERE / "models" / f"{name}.yaml"
@@ -115,11 +127,69 @@ def main(argv=None):
                         continue
                     fn = (lambda eqs=tuple(mso.equations):
                           da_oracle.io_equations(model, equations=list(eqs), timeout=int(args.cap)))
+                elif method == "interpolation/modular":
+                    fn = lambda: REGISTRY["interpolation"](engine="modular").eliminate(problem,
+                                                                                      Budget(seconds=args.cap))
                 else:
                     fn = lambda m=method: REGISTRY[m]().eliminate(problem, Budget(seconds=args.cap))
                 status, wall, cpu, out = timed(fn, args.cap)
                 shown = f"ok {out} terms" if status == "ok" else f"{status}: {out[:90]}"
                 print(f"{name:<8} {mso.name:<5} {method:<10} {wall:7.2f} {cpu:7.2f}  {shown}", flush=True)
+
+
+def _size(problem, cap):
+    from rpinn.elimination.methods.base import Clock
+    from rpinn.elimination.methods.interpolation import MODULAR_PRIMES
+    from rpinn.elimination.methods.modular import LieProjection
+    model = problem.model
+    used = {s.name for e in problem.equations for s in model.equation(e).residual.free_symbols}
+    params = sorted(p for p in model.parameters if p in used)
+    lie = LieProjection(problem, params, Clock(Budget(seconds=cap), f"modular engine on {problem.name}"))
+    rng = random.Random(0)
+    theta = tuple(rng.randint(2, 1000) for _ in params)
+    rel = lie.relation(theta, MODULAR_PRIMES[0])
+    return [(len(rel), max(sum(m) for m in rel))]
+
+
+def sizes(args):
+    print(f"{'model':<8} {'mso':<5} {'wall s':>7} {'cpu s':>7}  relation at one specialised point (mod p)")
+    for name in args.models:
+        model = load_model(HERE / "models" / f"{name}.yaml")
+        for mso in msos_of(model):
+            if args.msos and mso.name not in args.msos:
+                continue
+            problem = EliminationProblem(model, mso.name, tuple(mso.equations), mso.plan)
+            status, wall, cpu, out = timed_raw(lambda: _size(problem, args.cap), args.cap)
+            shown = (f"{out[0][0]} monomials in the signal jets, total degree {out[0][1]}" if status == "ok"
+                     else f"{status}: {out[:110]}")
+            print(f"{name:<8} {mso.name:<5} {wall:7.2f} {cpu:7.2f}  {shown}", flush=True)
+
+
+def _child_raw(conn, fn):
+    c0, t0 = _cpu(), time.perf_counter()
+    try:
+        out = fn()
+        conn.send(("ok", time.perf_counter() - t0, _cpu() - c0, out))
+    except Exception as exc:  # noqa: BLE001 - reported in the table
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        conn.send(("error", time.perf_counter() - t0, _cpu() - c0, text))
+    finally:
+        conn.close()
+
+
+def timed_raw(fn, cap: float):
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_child_raw, args=(child, fn))
+    t0 = time.perf_counter()
+    proc.start()
+    child.close()
+    result = parent.recv() if parent.poll(cap + 5) else None
+    proc.join(1)
+    if proc.is_alive():
+        proc.kill()
+        proc.join()
+    return result or ("killed", time.perf_counter() - t0, float("nan"), f"killed at {cap:g} s")
 
 
 if __name__ == "__main__":
