@@ -111,9 +111,14 @@ def timed(fn, cap: float):
 
 
 # -- the runs ------------------------------------------------------------------
+#: ``--interpolation-engine``: the engine of the interpolation row
+INTERPOLATION_ENGINE = ["derivation"]
+
+
 def method_run(name, problem, cap):
     def fn():
-        return REGISTRY[name]().eliminate(problem, Budget(seconds=cap))
+        opts = {"engine": INTERPOLATION_ENGINE[0]} if name == "interpolation" else {}
+        return REGISTRY[name](**opts).eliminate(problem, Budget(seconds=cap))
     return fn
 
 
@@ -230,7 +235,10 @@ def main(argv=None):
                     help="rows to run among DA, naive, auto and the registry's methods (default: all)")
     ap.add_argument("--check", action="store_true",
                     help="exact vanishing test of every relation found (column exact)")
+    ap.add_argument("--interpolation-engine", default="derivation", choices=["derivation", "groebner", "ritt", "modular"],
+                    help="engine of the interpolation row (modular: explicit single-output ODE problems)")
     args = ap.parse_args(argv)
+    INTERPOLATION_ENGINE[0] = args.interpolation_engine
     has_da = da_oracle.available()
     default = default_methods()
     summary: dict[str, dict[str, list]] = {}
