@@ -38,6 +38,9 @@ class FitConfig:
     batch_size, batches_per_epoch : mini-batches (None: one pass over the data per epoch)
     lr : Adam learning rate
     lbfgs_iters : full-batch L-BFGS iterations after Adam (0 = none)
+    lbfgs_extend, extend_tol : R-PINN joint stage: when its ``lbfgs_iters`` are spent while some
+        estimate still moves by more than ``extend_tol`` of its size over the last ``patience`` epochs,
+        up to ``lbfgs_extend`` more iterations until it moves less (0: never; the paper's recipe has 0)
     w_y, w_r : loss weights (eq. 13)
     residual : ``"sum_of_squares"`` (default) or ``"square_of_sum"`` (the paper's ``||ARR1 + ARR2||^2``)
     arr_scale : ``"balanced"`` (default: each ARR scaled so that all ARRs together start the joint
@@ -82,6 +85,8 @@ class FitConfig:
     batches_per_epoch: int | None = None
     lr: float = 3e-3
     lbfgs_iters: int = 1500
+    lbfgs_extend: int = 2500
+    extend_tol: float = 1e-2
     w_y: float = 0.5
     w_r: float = 0.5
     residual: str = "sum_of_squares"
@@ -120,11 +125,12 @@ class FitConfig:
         def bad(opt, what, fix):
             raise TrainingError(what, where=f"option {opt}", fix=fix)
         for name, typ in (("warmup_epochs", int), ("warmup_lbfgs", int), ("epochs", int), ("lbfgs_iters", int),
+                          ("lbfgs_extend", int),
                           ("batch_size", int), ("patience", int), ("seed", int)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, typ):
                 bad(name, f"{name} = {v!r} is not an integer", f"give a whole number for {name}")
-        for name in ("lr", "w_y", "w_r", "w_c", "jump_margin", "tol", "param_tol", "max_seconds", "balance"):
+        for name in ("lr", "w_y", "w_r", "w_c", "jump_margin", "tol", "param_tol", "extend_tol", "max_seconds", "balance"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 bad(name, f"{name} = {v!r} is not a finite number", f"give a finite number for {name}")
@@ -144,7 +150,9 @@ class FitConfig:
             bad("param_tol", f"param_tol = {self.param_tol} is negative", "use 0 (off) or a small positive number, e.g. 1e-4")
         if self.arr_scale not in ("balanced", "data", "none"):
             bad("arr_scale", f"unknown ARR scaling {self.arr_scale!r}", "use balanced, data or none")
-        for name in ("warmup_epochs", "warmup_lbfgs", "epochs", "lbfgs_iters"):
+        if self.extend_tol < 0:
+            bad("extend_tol", f"extend_tol = {self.extend_tol} is negative", "use 0 (off) or a small positive number, e.g. 1e-2")
+        for name in ("warmup_epochs", "warmup_lbfgs", "epochs", "lbfgs_iters", "lbfgs_extend"):
             if getattr(self, name) < 0:
                 bad(name, f"{name} = {getattr(self, name)} is negative", "use 0 or more")
         if self.batch_size < 1 or (self.batches_per_epoch is not None and self.batches_per_epoch < 1):
@@ -215,7 +223,7 @@ def paper(**overrides) -> FitConfig:
     and time standardised, float32.
     """
     base = dict(hidden=PAPER_HIDDEN, segments=False, time_only=False, warmup_epochs=0, warmup_lbfgs=0,
-                epochs=1000, batch_size=200, batches_per_epoch=500, lr=1e-3, lbfgs_iters=0, w_y=0.5, w_r=0.5,
+                epochs=1000, batch_size=200, batches_per_epoch=500, lr=1e-3, lbfgs_iters=0, lbfgs_extend=0, w_y=0.5, w_r=0.5,
                 residual="square_of_sum", arr_scale="none", varpro=False, tol=1e-6, patience=1, param_tol=0.0,
                 dtype="float32", paper=True)
     base.update(overrides)

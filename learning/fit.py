@@ -165,6 +165,7 @@ def fit_rpinn(bundle, data, config, device, dtype, progress):
         return loss, parts
 
     history: dict = {}
+    finished = {"reduced solve": False}          # the end-of-stage reduced solve ran (not affine)
     deadline = t_start + config.max_seconds
     trainer = Trainer(list(net.parameters()) + [pars.variable], pars.report, history, progress=progress, deadline=deadline,
                       project=pars.project)
@@ -212,17 +213,28 @@ def fit_rpinn(bundle, data, config, device, dtype, progress):
         guesses = {n: float(loss_r.guess[n]) for n in names}
         trainer.adam("joint", lambda g: joint(lay.batch(*lay.sample(config.batch_size, g))), config.epochs,
                      batches, config.lr, gen, config.tol, config.patience, param_tol=config.param_tol, scales=guesses)
+        # (extended while the estimates still move by more than extend_tol: they are no estimates yet)
         trainer.lbfgs("joint L-BFGS", lambda: joint(full), config.lbfgs_iters, config.tol, config.patience,
-                      param_tol=config.param_tol, scales=guesses)
+                      param_tol=config.param_tol, scales=guesses, extend=config.lbfgs_extend,
+                      extend_tol=config.extend_tol)
         if use_varpro:
             jets, d = jets_at(full)
             pars.values = loss_r.solve(jets, full.wc, jumps=jumps_at(full, d))
+        elif config.varpro and reduced is not None:
+            # not affine: the gradient steps leave the parameters short of the minimum of their own loss on
+            # the final networks (two_mass_spring seed 0: k 523 % off where that minimum is 83 %); the
+            # reduced solve there, from the current estimates, finishes what they started
+            jets, d = jets_at(full)
+            found = loss_r.reduce(jets, full.wc, pars.report(), jumps=jumps_at(full, d))
+            if found is not None:
+                pars.assign(found)
+                finished["reduced solve"] = True
     except TrainingError as exc:
         exc.result = _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted,
-                             covs, cov_all, arrs, loss_r, jc)
+                             covs, cov_all, arrs, loss_r, jc, finished)
         raise
     return _result(bundle, config, pars.report(), t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
-                   arrs, loss_r, jc)
+                   arrs, loss_r, jc, finished)
 
 
 def _jump_conditions(bundle, config, lay, fitted, covs, loss_r, roles):
@@ -271,7 +283,7 @@ def _misfits(series, names, fitted_np) -> dict:
 
 
 def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay, net, fitted, covs, cov_all,
-            arrs, loss_r, jc):
+            arrs, loss_r, jc, finished=None):
     with torch.no_grad():
         pred = net(lay.t, cov_all) * net.std + net.mean
     fitted_np = lay.to_numpy(pred)
@@ -283,7 +295,8 @@ def _result(bundle, config, estimates, t_start, trainer, history, warnings, lay,
                "arr_evaluation": "monomial basis" if loss_r.poly is not None else "closures",
                "jump_conditions": len(jc.bounds) if jc is not None else 0,
                "jump_times": list(lay.series.jumps), "system": bundle.system, "stopped": trainer.stopped,
-               "parameters_converged": trainer.converged,
+               "parameters_converged": trainer.converged, "joint_extended": trainer.extended,
+               "final_reduced_solve": bool((finished or {}).get("reduced solve")),
                "surrogate_misfit": _misfits(lay.series, fitted, fitted_np)}
     return FitResult(method="rpinn", estimates=estimates,
                      true={p["name"]: p.get("true") for p in bundle.parameters},

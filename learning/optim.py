@@ -46,6 +46,7 @@ class Trainer:
         self.t0 = time.perf_counter()
         self.stopped = None
         self.converged = None       # "STAGE, epoch N" when a stage stopped on converged parameters
+        self.extended = 0           # L-BFGS iterations added because the estimates still moved (lbfgs extend)
         self._snapshot()
 
     def train_also(self, param) -> None:
@@ -164,9 +165,15 @@ class Trainer:
                 break
 
     def lbfgs(self, stage: str, full_loss: Callable[[], tuple], iters: int, tol: float, patience: int,
-              params=None, per_epoch: int = 25, param_tol: float = 0.0, scales: dict | None = None):
+              params=None, per_epoch: int = 25, param_tol: float = 0.0, scales: dict | None = None,
+              extend: int = 0, extend_tol: float = 0.0):
         """Full-batch L-BFGS; one recorded epoch per ``per_epoch`` iterations (``param_tol``,
-        ``scales``: as in :meth:`adam`)."""
+        ``scales``: as in :meth:`adam`).
+
+        ``extend`` > 0: when the ``iters`` iterations are spent while some estimate still moves by more
+        than ``extend_tol`` of its size over the last ``patience`` epochs (:meth:`converged_params` with
+        that looser tolerance), go on for at most ``extend`` more iterations, until the estimates move
+        less than that (or another stop). :attr:`extended` counts the iterations added."""
         if iters <= 0 or self._out_of_time():
             return
         opt = torch.optim.LBFGS(params if params is not None else self.params, lr=1.0, max_iter=per_epoch,
@@ -193,7 +200,12 @@ class Trainer:
             return loss
 
         losses, reports = [], []
-        for _ in range(max(1, iters // per_epoch)):
+        base = max(1, iters // per_epoch)
+        for k in range(base + (max(0, extend) // per_epoch if extend_tol > 0 else 0)):
+            if k >= base:
+                if len(reports) <= patience or self.converged_params(reports, extend_tol, patience, scales):
+                    break                       # settled to extend_tol (or too short a stage to tell): no more
+                self.extended += per_epoch
             opt.step(closure)
             self.project()
             loss, parts = full_loss()

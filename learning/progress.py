@@ -31,15 +31,18 @@ def stage_epochs(config, stage: str) -> int | None:
     An Adam stage records at most its epochs; an L-BFGS stage one epoch per ``per_epoch`` iterations
     (at least one). Stages: ``warm-up`` and ``init level k`` (state PINN) are ``warmup_epochs`` of Adam,
     with their ``... L-BFGS`` and ``physics init`` stages ``warmup_lbfgs`` iterations; ``joint`` is
-    ``epochs`` of Adam and ``joint L-BFGS`` ``lbfgs_iters`` iterations.
+    ``epochs`` of Adam and ``joint L-BFGS`` ``lbfgs_iters`` iterations (the R-PINN's: plus ``lbfgs_extend``).
     """
     def lbfgs(iters: int) -> int:
         return max(1, iters // _lbfgs_epochs_per_record()) if iters > 0 else 0
 
     if stage == "joint":
         return int(config.epochs)
-    if stage == "joint L-BFGS":
-        return lbfgs(int(config.lbfgs_iters))
+    if stage == "joint L-BFGS":     # the R-PINN's may be extended while its estimates move (lbfgs_extend)
+        extend = getattr(config, "lbfgs_extend", 0) if getattr(config.method, "name", None) == "rpinn" \
+            and getattr(config, "extend_tol", 0) > 0 else 0
+        return lbfgs(int(config.lbfgs_iters)) + (int(extend) // _lbfgs_epochs_per_record() if config.lbfgs_iters > 0
+                                                 else 0)
     if stage == "physics init" or (stage.endswith(" L-BFGS") and _warm(stage[:-len(" L-BFGS")])):
         return lbfgs(int(config.warmup_lbfgs))
     if _warm(stage):

@@ -34,6 +34,24 @@ def test_rpinn_recovers_lag_parameters(bundle, data):
     json.loads(r.to_json())
     np.testing.assert_allclose(r.fitted["y"], data.outputs["y"], atol=2e-3)
     assert r.outcome["surrogate_misfit"] == {"y": None, "u": None}   # exact data: no noise to compare with
+    assert r.outcome["final_reduced_solve"] is False and r.outcome["joint_extended"] == 0
+
+
+def test_a_relation_not_affine_ends_with_the_reduced_solve(data):
+    """``y' + a y - a c u`` (c = b / a: the product a c makes it non-affine) is fitted by gradient steps on
+    the parameters; the stage ends with the reduced solve on the final networks (outcome says so), and
+    the estimates are the lag's; the affine form has no such step (variable projection already is one)."""
+    from rpinn.elimination import arr as A
+    b = lag_bundle()
+    expr = A.add(A.sig("y", 1), A.mul(A.par("a"), A.sig("y", 0)), A.mul(A.num(-1), A.par("a"), A.par("c"), A.sig("u", 0)))
+    bundle = A.ArrBundle(system="lag", method="hand", signals=b.signals,
+                         parameters=[{"name": "a", "guess": 1.0, "bounds": [0.0, None], "true": TRUE_A},
+                                     {"name": "c", "guess": 1.0, "bounds": [0.0, None], "true": TRUE_B / TRUE_A}],
+                         constants={}, arrs=[A.Arr(name="ARR1", equations=["e1", "y"], expr=expr)])
+    r = fit(bundle, data, FitConfig(**SMALL))
+    assert r.outcome["variable_projection"] is False and r.outcome["final_reduced_solve"] is True
+    assert abs(r.estimates["a"] - TRUE_A) / TRUE_A < 1e-2
+    assert abs(r.estimates["c"] - TRUE_B / TRUE_A) / (TRUE_B / TRUE_A) < 1e-2
 
 
 def test_surrogate_misfit_is_measured_against_the_records_noise_level():

@@ -62,3 +62,26 @@ def test_a_variable_projected_when_the_trainer_was_built_is_trained_once_added()
     assert sum(q is p for q in t.params) == 1
     t.lbfgs("after", loss, iters=20, tol=1e-14, patience=2)
     assert abs(float(p.detach()) - 3.0) < 1e-6
+
+
+def _drifting(p, rate):
+    """A loss whose minimum L-BFGS approaches slowly: p follows a target that moves by ``rate`` (relative)
+    per call, so the estimate keeps moving as long as the target does."""
+    state = {"target": 1.0, "calls": 0}
+
+    def loss():
+        state["calls"] += 1
+        if state["calls"] % 5 == 0:
+            state["target"] *= 1.0 + rate
+        return 1.0 + (p - state["target"]) ** 2, {}
+    return loss
+
+
+@pytest.mark.parametrize("rate, extended", [(1e-2, True), (1e-7, False)])
+def test_lbfgs_is_extended_only_while_the_estimates_still_move(rate, extended):
+    p = torch.ones((), dtype=torch.float64, requires_grad=True)
+    t = _trainer(p)
+    t.lbfgs("joint L-BFGS", _drifting(p, rate), iters=300, tol=0.0, patience=3, per_epoch=25,
+            param_tol=1e-9, scales={"p": 1.0}, extend=200, extend_tol=1e-3)
+    assert (t.extended > 0) is extended
+    assert t.extended <= 200 and t.epoch == 300 // 25 + t.extended // 25
