@@ -45,7 +45,7 @@ import random
 import flint
 import sympy as sp
 
-from ..arr import EliminationError
+from ..arr import BudgetExceededError, EliminationError
 from ..jets import constant, jet, split
 from ..ring import Ring
 from .base import EliminationProblem
@@ -332,12 +332,19 @@ class ModularOracle:
         key = (tuple(int(v) for v in theta), p)
         if key in self.cache:
             return self.cache[key]
-        self.clock.check("a specialised modular elimination")
         if len(self.cache) >= self.max_points:
             raise budget_exceeded(f"more than {self.max_points} specialised eliminations needed",
                                   where=self.clock.what, fix="raise Interpolation(max_points=...), or try another "
                                   "--method")
-        rel = self.engine.relation(key[0], p)
+        try:
+            self.clock.check("a specialised modular elimination")
+            rel = self.engine.relation(key[0], p)
+        except BudgetExceededError as exc:
+            if self.support is not None:
+                raise
+            raise BudgetExceededError(f"{exc.what}; not even the relation at one specialised parameter point "
+                                      "(modulo a prime) was found: it is out of reach at any parameter values",
+                                      file=exc.file, where=exc.where, fix=exc.fix) from None
         if self.support is None:
             self.support = sorted(rel, reverse=True)
         extra = set(rel) - set(self.support)

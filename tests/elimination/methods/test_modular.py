@@ -133,3 +133,9 @@ def test_a_budget_failure_says_how_large_the_relation_is():
     with pytest.raises(BudgetExceededError, match=r"more than 12 specialised eliminations needed; at a specialised "
                        r"parameter point the relation has \d+ monomials in the signal jets \(total degree \d+\)"):
         Interpolation(engine="modular", max_points=12).eliminate(problem("rosenzweig_macarthur"))
+
+
+def test_a_first_point_out_of_time_says_so():
+    from rpinn.elimination.arr import BudgetExceededError
+    with pytest.raises(BudgetExceededError, match="not even the relation at one specialised parameter point"):
+        Interpolation(engine="modular").eliminate(problem("rosenzweig_macarthur"), Budget(seconds=1e-9))
