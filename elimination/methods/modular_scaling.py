@@ -79,8 +79,10 @@ class Scalings:
         """
         free = [i for i in range(len(self.params)) if i not in self.fixed]
         rows = self._rows()
-        A = sp.Matrix([[v[self.params[j]] for j in self.fixed] for v in rows])
-        Ainv = A.inv()
+        A = sp.Matrix([[sp.Rational(v[self.params[j]].numerator, v[self.params[j]].denominator) for j in self.fixed]
+                       for v in rows])
+        Ainv = [[Fraction(int(sp.fraction(x)[0]), int(sp.fraction(x)[1])) for x in row] for row in A.inv().tolist()]
+        wfree = [[v[self.params[i]] for i in free] for v in rows]
 
         def wt(v, m):
             return sum((k * self.jet_weight(v, s) for s, k in zip(base, support[m]) if k), Fraction(0))
@@ -90,9 +92,9 @@ class Scalings:
         for m, terms in poly.items():
             wm = [wt(v, m) for v in rows]
             for alpha, c in terms.items():
-                rhs = sp.Matrix([w0[r] - wm[r] - sum(v[self.params[i]] * a for i, a in zip(free, alpha))
-                                 for r, v in enumerate(rows)])
-                beta = list(Ainv * rhs)
+                rhs = [w0[r] - wm[r] - sum((w * a for w, a in zip(wfree[r], alpha)), Fraction(0))
+                       for r in range(len(rows))]
+                beta = [sum((x * y for x, y in zip(row, rhs)), Fraction(0)) for row in Ainv]
                 raw.setdefault(m, {})[alpha] = (beta, c)
         if not raw:
             return poly
@@ -105,7 +107,7 @@ class Scalings:
                     full[i] = a
                 for j, (b, lo) in enumerate(zip(beta, lows)):
                     e = b - lo
-                    if not e.is_integer:
+                    if e.denominator != 1:
                         return (f"the scaling symmetry gives the exponent {e} of {self.params[self.fixed[j]]}, "
                                 "not an integer")
                     full[self.fixed[j]] = int(e)
