@@ -243,7 +243,8 @@ def run_model(name, seeds, refine=None):
     model = load(name)
     truth = quantities(model, model.true_parameters())
     row = {"model": name,
-           "quantities": {q: {"true": v, "rpinn": [], "rpinn_stage": [], "baseline": []} for q, v in truth.items()},
+           "quantities": {q: {"true": v, "rpinn": [], "rpinn_stage": [], "baseline": [], "cramer_rao": []}
+                          for q, v in truth.items()},
            "rpinn_seconds": [], "rpinn_cpu_seconds": [], "baseline_seconds": [], "flagged_non_identifiable": [], "entry": None,
            "reported": [], "started_from": [], "refinement_rms": [], "warnings": [],
            "non_identifiable_literature": list(LITERATURE.get(name, {}).get("non_identifiable", ())),
@@ -251,6 +252,9 @@ def run_model(name, seeds, refine=None):
     for seed in seeds:
         data = simulate(model, seed=seed, snr_db=SNR_DB)
         clean = data.clean
+        bound = cramer_rao_of(model, data, row)
+        for q in truth:
+            row["quantities"][q]["cramer_rao"].append(bound.get(q))
         try:
             t0, c0 = time.perf_counter(), time.process_time()
             res, row["entry"] = rpinn_fit(model, data, seed, refine)
@@ -283,6 +287,31 @@ def run_model(name, seeds, refine=None):
     return row
 
 
+def cramer_rao_of(model, data, row):
+    """Relative Cramér–Rao standard deviations at the truth ({parameter: sd / |true|}), initial
+    states estimated, measured step inputs' levels as nuisance parameters (errors in variables),
+    as rpinn's refinement sees the record; {} (and a note in the row) when it cannot be computed."""
+    from rpinn.elimination.simulation.refine import cramer_rao
+
+    true = model.true_parameters()
+    sig = {k: float(v) for k, v in (data.meta.get("noise_sigma") or {}).items()}
+    try:
+        cr = cramer_rao(model, data.t, {u: data.clean[u] for u in model.inputs}, true,
+                        data.meta.get("initial") or {}, {y: sig[y] for y in model.outputs if y in sig},
+                        jump_times=data.jump_times,
+                        input_sigmas={u: sig[u] for u in model.inputs if u in sig and data.jump_times.get(u)} or None)
+    except Exception as exc:  # noqa: BLE001 -- a reference only; its failure must not hide the fits
+        row["errors"].append(f"Cramér–Rao bound: {type(exc).__name__}: {exc}")
+        return {}
+    return {p: v / abs(true[p]) for p, v in cr.items() if p in true and true[p]}
+
+
+def ratio(errs, bounds):
+    """max over seeds of error / Cramér–Rao sd, or "-"."""
+    r = [e / b for e, b in zip(errs, bounds) if e is not None and b and math.isfinite(b)]
+    return f"{max(r):.2f}" if r and len(r) == len(errs) else "-"
+
+
 def fmt_est(est):
     return ", ".join(f"{k}={v:.6g}" for k, v in est.items()) or "-"
 
@@ -302,10 +331,13 @@ def print_row(row):
           f"baseline: {secs(row['baseline_seconds'])} s/fit; ratio "
           f"{(np.mean(row['rpinn_seconds']) / np.mean(row['baseline_seconds'])) if row['rpinn_seconds'] and row['baseline_seconds'] else float('nan'):.2f})")
     print(f"{'quantity':10s} {'true':>10s} {'rpinn mean%':>12s} {'rpinn max%':>11s} {'R-PINN stage max%':>18s} "
-          f"{'base mean%':>11s} {'base max%':>10s}")
+          f"{'base mean%':>11s} {'base max%':>10s} {'CR sd% mean':>12s} {'max err/CR':>11s}")
     for q, d in row["quantities"].items():
+        cr = [b for b in d.get("cramer_rao", []) if b is not None]
+        crm = f"{100 * float(np.mean(cr)):.3f}" if cr and len(cr) == len(d["cramer_rao"]) else "-"
         print(f"{q:10s} {d['true']:10.4g} {pct(d['rpinn'], 'mean'):>12s} {pct(d['rpinn'], 'max'):>11s} "
-              f"{pct(d['rpinn_stage'], 'max'):>18s} {pct(d['baseline'], 'mean'):>11s} {pct(d['baseline'], 'max'):>10s}")
+              f"{pct(d['rpinn_stage'], 'max'):>18s} {pct(d['baseline'], 'mean'):>11s} {pct(d['baseline'], 'max'):>10s} "
+              f"{crm:>12s} {ratio(d['rpinn'], d.get('cramer_rao', [])):>11s}")
     if row["reported"]:
         print(f"rpinn reported: {', '.join(row['reported'])}")
     if any(row["started_from"]):

@@ -19,10 +19,12 @@ equations:
   e1: der(G) = -(p1 + X)*G + p1*Gb
   e2: der(X) = -p2*X + p3*(I - Ib)
 simulation:
-  # 3 h sampled every 6 s (1800 samples) with a slow insulin oscillation around 50 uU/mL
+  # 6 h sampled every 12 s (1800 samples) with a slow insulin oscillation around 50 uU/mL.
+  # (3 h every 6 s gave a Cramer-Rao sd of p2 of 1.06 %, no estimator could be within 1 % on
+  # every seed; 6 h: 0.27 %, bench/learning_zoo.py prints the bound per model.)
   solver: rk4
-  dt: 0.1
-  t_end: 180.0
+  dt: 0.2
+  t_end: 360.0
   seed: 0
   snr_db: 50
   initial: {G: 250.0, X: 0.0}

@@ -21,11 +21,14 @@ equations:
   e2: der(x) = mu*s*x/(K + s) - D*x
 simulation:
   solver: rk4
-  dt: 0.02
-  t_end: 40.0
+  # 80 h every 2.4 min; the dilution rate a slow sine between 0.1 and 0.6 /h. (Random dilution
+  # steps, 0.2-0.4 /h over 40 h, gave a Cramer-Rao sd of K of 0.76-1.6 % over seeds 0-4: the
+  # half-saturation constant shows only where the substrate is near K; the sine: 0.26 %.)
+  dt: 0.04
+  t_end: 80.0
   seed: 0
   snr_db: 50
   initial: {s: 5.0, x: 1.0}
   inputs:
-    D: {kind: steps, levels: [0.2, 0.4], hold: [10, 10]}
+    D: {kind: sine, amplitude: 0.25, frequency: 0.05, offset: 0.35}
   valid_region: ["s >= 0", "K + s > 0"]

@@ -23,12 +23,13 @@ equations:
   e1: der(x1) = -(k01 + k21)*x1 + k12*x2 + b*u
   e2: der(x2) = k21*x1 - k12*x2
 simulation:
-  # Two days of on/off infusions at random rates (each held 2-6 h), sampled every 1.2 min.
+  # Four days of infusions at random rates (each held 1-3 h), sampled every 2.4 min. (Two days
+  # with 2-6 h holds gave a Cramer-Rao sd of k21 of 0.21-0.69 % over seeds 0-4; this: <= 0.36 %.)
   solver: rk4
-  dt: 2.0e-2
-  t_end: 48.0
+  dt: 4.0e-2
+  t_end: 96.0
   seed: 0
   snr_db: 50
   initial: {x1: 0, x2: 0}
   inputs:
-    u: {kind: steps, levels: [0, 2], hold: [2, 6]}
+    u: {kind: steps, levels: [0, 2], hold: [1, 3]}

@@ -44,9 +44,13 @@ def test_impulses_bounded_terms_and_undefined_products():
 def test_the_step_input_pk_model_gets_all_four_parameters_at_the_rpinn_stage():
     """Issue 11: 39-197 % off before (b only acts at the jumps); now every parameter is found by the
     R-PINN alone (no refinement)."""
+    from rpinn.elimination.simulation import simulate
     model = load_system("pk_two_step")
-    on = fit_model(model, config=FitConfig(seed=0), seed=0, refine="none")          # the default recipe
+    # the record this was measured on (48 h, holds 2-6 h); the zoo's default is now longer
+    data = simulate(model, seed=0, t_end=48.0, dt=0.02,
+                    inputs={"u": {"kind": "steps", "levels": [0, 2], "hold": [2, 6]}})
+    on = fit_model(model, data, config=FitConfig(seed=0), seed=0, refine="none")    # the default recipe
     assert all(e < 0.02 for e in on.rel_errors().values()), on.table()
     small = dict(hidden=(16, 16), warmup_epochs=20, warmup_lbfgs=300, lbfgs_iters=600, batch_size=256)
-    off = fit_model(model, config=FitConfig(**small, jump_conditions=False), seed=0, refine="none")
+    off = fit_model(model, data, config=FitConfig(**small, jump_conditions=False), seed=0, refine="none")
     assert max(off.rel_errors().values()) > 0.2        # without them the segments cannot tell b
