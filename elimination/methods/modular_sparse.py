@@ -22,7 +22,8 @@ variables:
    exact check of the interpolation catches it).
 4. **Exponents and coefficients**: the roots of ``Λ_m`` (distinct, in GF(p))
    are ``ω^(e_k)``; ``e_k`` is read from a table of ``ω^e, e < B`` and decoded
-   into exponents; the ``c_k`` solve a transposed Vandermonde system.
+   into exponents; the ``c_k`` solve a transposed Vandermonde system (in ``O(t^2)``: with
+   ``q_k = Λ / (z − r_k)``, ``Σ_j q_k[j] a_(j+1) = c_k r_k Λ'(r_k)``).
 
 References
 ----------
@@ -116,12 +117,16 @@ def _terms(lam, seq, table, K, z, p) -> dict[tuple[int, ...], int]:
         raise EliminationError("Ben-Or–Tiwari found no consistent set of monomials (the degree bounds or the early "
                                "termination were wrong)", where=z.clock.what, fix="try another seed, or "
                                "Interpolation(engine='derivation')")
-    # a_i = Σ c_k r_k^i for i = 1..t: V[i-1][k] = r_k^i
-    V = flint.nmod_mat(t, t, [pow(r, i, p) for i in range(1, t + 1) for r in roots], p)
-    b = flint.nmod_mat(t, 1, [x % p for x in seq[:t]], p)
-    c = V.solve(b)
+    # a_i = Σ c_k r_k^i for i = 1..t (a transposed Vandermonde system), solved in O(t^2):
+    # with q_k = Λ / (z - r_k), Σ_j q_k[j] a_(j+1) = c_k r_k Λ'(r_k)
+    ctx = lam.context() if hasattr(lam, "context") else flint.fmpz_mod_poly_ctx(p)
+    rev = ctx([x % p for x in reversed(seq[:t])])  # coefficient j: a_(t-j)
+    dlam = lam.derivative()
     out = {}
-    for k, e in enumerate(es):
+    for r, e in zip(roots, es):
+        q = lam // ctx([-r % p, 1])
+        num = int((q * rev)[t - 1])
+        den = r * int(dlam(r)) % p
         expo = tuple((e // K[j]) % (z.d[j] + 1) for j in range(z.n))
-        out[expo] = int(c[k, 0])
+        out[expo] = num * pow(den, -1, p) % p
     return out
