@@ -40,7 +40,8 @@ class FitConfig:
     lbfgs_iters : full-batch L-BFGS iterations after Adam (0 = none)
     lbfgs_extend, extend_tol : R-PINN joint stage: when its ``lbfgs_iters`` are spent while some
         estimate still moves by more than ``extend_tol`` of its size over the last ``patience`` epochs,
-        up to ``lbfgs_extend`` more iterations until it moves less (0: never; the paper's recipe has 0)
+        up to ``lbfgs_extend`` more iterations until it moves less (default 0: never, for the fit's
+        time: two_mass_spring seed 0 with 2500, R-PINN stage k 23 -> 9.5 % off, 44 -> 122 CPU s)
     w_y, w_r : loss weights (eq. 13)
     residual : ``"sum_of_squares"`` (default) or ``"square_of_sum"`` (the paper's ``||ARR1 + ARR2||^2``)
     arr_scale : ``"balanced"`` (default: each ARR scaled so that all ARRs together start the joint
@@ -85,7 +86,7 @@ class FitConfig:
     batches_per_epoch: int | None = None
     lr: float = 3e-3
     lbfgs_iters: int = 1500
-    lbfgs_extend: int = 2500
+    lbfgs_extend: int = 0
     extend_tol: float = 1e-2
     w_y: float = 0.5
     w_r: float = 0.5
