@@ -213,7 +213,7 @@ def fit_rpinn(bundle, data, config, device, dtype, progress):
         guesses = {n: float(loss_r.guess[n]) for n in names}
         trainer.adam("joint", lambda g: joint(lay.batch(*lay.sample(config.batch_size, g))), config.epochs,
                      batches, config.lr, gen, config.tol, config.patience, param_tol=config.param_tol, scales=guesses)
-        # (extended while the estimates still move by more than extend_tol: they are no estimates yet)
+        # (with lbfgs_extend, extended while the estimates still move by more than extend_tol: no estimates yet)
         trainer.lbfgs("joint L-BFGS", lambda: joint(full), config.lbfgs_iters, config.tol, config.patience,
                       param_tol=config.param_tol, scales=guesses, extend=config.lbfgs_extend,
                       extend_tol=config.extend_tol)
