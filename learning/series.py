@@ -27,14 +27,14 @@ from rpinn.elimination.arr import DataError
 
 MIN_SEGMENT_POINTS = 16
 
-MAX_FEATURES = 2
-"""Most extrema (of any fitted signal) one network is asked to represent: a record with more, e.g.
-eight periods of a forced oscillator, is cut into *windows* between input jumps (a small tanh
-network of time fits one period well, not eight: the warm-up then stops at the signal's mean).
-It was 4 (two periods): the surrogate then fitted the record only to 2-25x its noise level after
-the warm-up and 1.5-8x after the joint stage, and the second derivative of the forced Duffing
-oscillator's surrogate was 7 % off, its alpha and beta 19 / 16 % (seed 0); with 2, 2.0 / 1.6 %
-(docs/learning.md, "Where it fails")."""
+MAX_FEATURES = 4
+"""Most extrema (of any fitted signal) one network is asked to represent by default: a record with
+more, e.g. eight periods of a forced oscillator, is cut into *windows* between input jumps (a small
+tanh network of time fits two periods, not eight: the warm-up then stops at the signal's mean). The
+state PINN uses this default; the R-PINN's ``FitConfig.max_features`` is 2 (one period): with 4 its
+surrogates fitted long oscillations only to 2-25x their noise level after the warm-up and their
+second derivatives 5-15 % off, and the forced Duffing oscillator's alpha and beta came out 19 / 16 %
+off (seed 0); with 2, 2.0 / 1.6 % (docs/learning.md, "Where it fails")."""
 
 MIN_WINDOW_POINTS = 4 * MIN_SEGMENT_POINTS
 """Fewest samples of a window."""

@@ -78,15 +78,16 @@ def test_output_segments_are_never_too_short(steps, seed):
 
 def test_extrema_and_windows_of_a_long_oscillation():
     """Eight periods of a noisy sine (a forced Duffing oscillator's output, say) give 16 turning
-    points and eight windows of one period, cut on the flanks; an exponential gives none."""
+    points and four windows of two periods, cut on the flanks; an exponential gives none."""
     from rpinn.learning.series import MAX_FEATURES, extrema, windows
     t = np.linspace(0, 40, 4000)
     x = np.sin(2 * np.pi * 0.2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
     assert len(extrema(x)) == 16
     cuts = windows(t, {"y": x}, [])
-    assert len(cuts) == 16 // MAX_FEATURES - 1 == 7
+    assert len(cuts) == 16 // MAX_FEATURES - 1
     assert all(abs(np.sin(2 * np.pi * 0.2 * c)) < 0.05 for c in cuts)        # zero crossings: flanks
     assert windows(t, {"y": np.exp(-t)}, []) == []
+    assert len(windows(t, {"y": x}, [], max_features=2)) == 7                   # the R-PINN's default: one period
 
 
 def test_a_flat_noisy_input_piece_has_no_turning_points_on_the_record_scale():
