@@ -51,6 +51,10 @@ def test_the_step_input_pk_model_gets_all_four_parameters_at_the_rpinn_stage():
                     inputs={"u": {"kind": "steps", "levels": [0, 2], "hold": [2, 6]}})
     on = fit_model(model, data, config=FitConfig(seed=0), seed=0, refine="none")    # the default recipe
     assert all(e < 0.02 for e in on.rel_errors().values()), on.table()
+    # the same small recipe with and without them: b (in b*u', the impulses at the jumps) is what they
+    # give (measured 2026-12-22: b 0.11 % with, 3.2 % without; before the 2-turning-point windows,
+    # 39-197 % without)
     small = dict(hidden=(16, 16), warmup_epochs=20, warmup_lbfgs=300, lbfgs_iters=600, batch_size=256)
-    off = fit_model(model, data, config=FitConfig(**small, jump_conditions=False), seed=0, refine="none")
-    assert max(off.rel_errors().values()) > 0.2        # without them the segments cannot tell b
+    with_ = fit_model(model, data, config=FitConfig(**small), seed=0, refine="none").rel_errors()
+    off = fit_model(model, data, config=FitConfig(**small, jump_conditions=False), seed=0, refine="none").rel_errors()
+    assert off["b"] > 0.01 and off["b"] > 10 * with_["b"], (with_, off)
