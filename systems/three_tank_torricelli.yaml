@@ -35,9 +35,9 @@ faults:
 simulation:
   # time in minutes; pump flows Q in [0.3, 0.45]e-4 m^3/s, i.e. u = 60*Q/A in [0.117, 0.175] m/min
   solver: rk4
-  # 45 min every 0.9 s (3000 samples); 30 min every 0.6 s gave a Cramer-Rao sd of k3 of 0.62 %
-  # (so a 1 % error on one seed in ten), 45 min: 0.24 %.
-  dt: 0.015
+  # 45 min every 1.35 s (2000 samples); 30 min every 0.6 s gave a Cramer-Rao sd of k3 of 0.62 %
+  # (so a 1 % error on one seed in ten), 45 min: 0.30 %.
+  dt: 0.0225
   t_end: 45.0
   seed: 0
   snr_db: 50
