@@ -84,10 +84,11 @@ def _child(conn, fn):
         conn.close()
 
 
-def timed(fn, cap: float):
+def timed(fn, cap: float, child_main=None):
+    """``fn()`` in a forked child killed at ``cap`` s; ``child_main`` (default :func:`_child`) sends its result."""
     ctx = mp.get_context("fork")
     parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(child, fn))
+    proc = ctx.Process(target=child_main or _child, args=(child, fn))
     t0 = time.perf_counter()
     proc.start()
     child.close()
@@ -178,18 +179,8 @@ def _child_raw(conn, fn):
 
 
 def timed_raw(fn, cap: float):
-    ctx = mp.get_context("fork")
-    parent, child = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child_raw, args=(child, fn))
-    t0 = time.perf_counter()
-    proc.start()
-    child.close()
-    result = parent.recv() if parent.poll(cap + 5) else None
-    proc.join(1)
-    if proc.is_alive():
-        proc.kill()
-        proc.join()
-    return result or ("killed", time.perf_counter() - t0, float("nan"), f"killed at {cap:g} s")
+    """:func:`timed` with the child returning ``fn()``'s value as it is."""
+    return timed(fn, cap, _child_raw)
 
 
 if __name__ == "__main__":
