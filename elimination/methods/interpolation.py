@@ -95,8 +95,9 @@ from .modular_sparse import ben_or_tiwari
 __all__ = ["Interpolation", "InterpolationOptions", "PRIMES", "rational_reconstruction"]
 
 
-def _primes(count: int) -> tuple[int, ...]:
-    out, p = [], (1 << 62)
+def _primes(count: int, bits: int = 62) -> tuple[int, ...]:
+    """The ``count`` largest primes below ``2**bits``, largest first."""
+    out, p = [], (1 << bits)
     while len(out) < count:
         p = int(sp.prevprime(p))
         out.append(p)
@@ -107,17 +108,9 @@ def _primes(count: int) -> tuple[int, ...]:
 PRIMES = _primes(8)
 
 
-def _small_primes(count: int) -> tuple[int, ...]:
-    out, p = [], (1 << 31)
-    while len(out) < count:
-        p = int(sp.prevprime(p))
-        out.append(p)
-    return tuple(out)
-
-
 #: the primes of the modular engine (:mod:`.modular`): below 2^31, because python-flint 0.9's
 #: ``nmod_mpoly.factor`` fails (OverflowError while sorting the factors) on larger coefficients
-MODULAR_PRIMES = _small_primes(16)
+MODULAR_PRIMES = _primes(16, bits=31)
 #: parameter values are drawn from this range (integers: the engine works over Z)
 LOW, HIGH = 2, 1000
 #: most points on one coordinate line (degree + normalising exponent + 3)
