@@ -33,7 +33,7 @@ from typing import Callable, TypeVar
 from .arr import EliminationError, RpinnError
 from .arr import errors as _errors
 
-__all__ = ["run_killable", "Killed", "forking"]
+__all__ = ["run_killable", "run_parallel", "Killed", "forking", "cores"]
 
 T = TypeVar("T")
 
@@ -49,6 +49,14 @@ class Killed(Exception):
 def forking() -> bool:
     """Does :func:`run_killable` run its work in a child process here?"""
     return hasattr(os, "fork") and os.environ.get("RPINN_NO_FORK", "") in ("", "0")
+
+
+def cores() -> int:
+    """The CPU cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
 
 
 def _encode(exc: BaseException) -> tuple:
@@ -141,3 +149,75 @@ def run_killable(fn: Callable[[], T], seconds: float, *, where: str) -> T:
     if status == "ok":
         return value
     raise _decode(value, where)
+
+
+def run_parallel(fns: list[Callable[[], T]], seconds: float, *, where: str) -> list[T]:
+    """Every ``fns[k]()`` in its own forked child at the same time; their results, in order.
+
+    The children are killed when the ``seconds`` run out (:class:`Killed`) or when one of them fails
+    (its error is raised here, as in :func:`run_killable`). Without ``fork`` they run one after another
+    in this process.
+    """
+    if not forking() or len(fns) < 2:
+        out = []
+        for fn in fns:
+            out.append(run_killable(fn, seconds, where=where) if forking() else fn())
+        return out
+    start = time.perf_counter()
+    kids: dict[int, tuple[int, int]] = {}  # read fd -> (index, pid)
+    for k, fn in enumerate(fns):
+        read, write = os.pipe()
+        pid = os.fork()
+        if pid == 0:
+            code = 0
+            try:
+                os.close(read)
+                for other in kids:
+                    os.close(other)
+                try:
+                    payload = ("ok", fn())
+                except BaseException as exc:  # noqa: BLE001 - everything goes back to the parent
+                    payload = ("error", _encode(exc))
+                data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
+                view = memoryview(data)
+                while view:
+                    view = view[os.write(write, view):]
+                os.close(write)
+            except BaseException:  # noqa: BLE001 - nothing may escape the child
+                code = 1
+            finally:
+                os._exit(code)
+        os.close(write)
+        kids[read] = (k, pid)
+    chunks: dict[int, list[bytes]] = {fd: [] for fd in kids}
+    open_fds = set(kids)
+    try:
+        while open_fds:
+            left = seconds - (time.perf_counter() - start)
+            if left <= 0:
+                raise Killed(time.perf_counter() - start)
+            ready, _w, _x = select.select(sorted(open_fds), [], [], min(left, 3600.0))
+            for fd in ready:
+                chunk = os.read(fd, 1 << 20)
+                if chunk:
+                    chunks[fd].append(chunk)
+                else:
+                    open_fds.discard(fd)
+    finally:
+        for fd, (_k, pid) in kids.items():
+            os.close(fd)
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:  # pragma: no cover - already gone
+                pass
+            os.waitpid(pid, 0)
+    out: list = [None] * len(fns)
+    for fd, (k, _pid) in kids.items():
+        if not chunks[fd]:
+            raise EliminationError("a worker process died without an answer (out of memory?)", where=where,
+                                   fix="lower --max-terms, or try another --method")
+        status, value = pickle.loads(b"".join(chunks[fd]))
+        if status != "ok":
+            raise _decode(value, where)
+        out[k] = value
+    return out

@@ -86,7 +86,6 @@ import sympy as sp
 
 from ..arr import BudgetExceededError, EliminationError
 from ..budget import Budget, Clock, budget_exceeded
-from ..canonical import canonical
 from ..jets import constant
 from .base import REGISTRY, EliminationMethod, EliminationProblem, register
 from .modular_scaling import scalings
@@ -185,6 +184,9 @@ class InterpolationOptions:
         Seed of the random parameter points.
     max_points : int
         Most engine calls (specialised eliminations) per problem.
+    workers : int
+        Processes that compute the points of the ``modular`` engine in parallel (forked; 0: one per
+        CPU core this process may use; 1: in this process).
     """
 
     engine: str = "derivation"
@@ -192,11 +194,14 @@ class InterpolationOptions:
     max_points: int = 4000
     primes: int = 0
     symmetries: bool = True
+    workers: int = 0
 
     def __post_init__(self):
         if self.engine != MODULAR and (self.engine == "interpolation" or self.engine not in REGISTRY):
             able = sorted([n for n in REGISTRY if n != "interpolation"] + [MODULAR])
             raise ValueError(f"Interpolation.engine must be one of {', '.join(able)}, got {self.engine!r}")
+        if self.workers < 0:
+            raise ValueError(f"Interpolation.workers must be >= 0, got {self.workers!r}")
         if self.max_points < 4 or not 0 <= self.primes <= len(PRIMES):
             raise ValueError(f"Interpolation needs max_points >= 4 and 0 <= primes <= {len(PRIMES)}, got "
                              f"{self.max_points!r}, {self.primes!r}")
@@ -309,7 +314,10 @@ class Interpolation(EliminationMethod):
         if self.engine == MODULAR:
             from .modular import ModularOracle
             all_primes = MODULAR_PRIMES
-            oracle = ModularOracle(problem, params, clock, self.max_points, all_primes)
+            from ..runner import cores
+            oracle = ModularOracle(problem, params, clock, self.max_points, None,
+                                   workers=self.workers or cores())
+            all_primes = oracle.primes
         else:
             all_primes = PRIMES
             oracle = _Oracle(problem, params, engine, budget, clock, self.max_points)
@@ -371,11 +379,10 @@ class Interpolation(EliminationMethod):
                     failure = poly
                     break
             clock.check_size(sum(len(v) for v in poly.values()), "interpolation")
-            expr = _expression(poly, oracle, params)
-            failure = _check(expr, poly, oracle, params, rng, model)
+            failure = _check(poly, oracle, params, rng, model)
             if not failure:
                 self.points = len(oracle.cache)
-                return [canonical(expr, model.signals)]
+                return [_canonical(poly, oracle, params, model)]
             clock.check("the check of the interpolated relation")
         raise EliminationError(f"the interpolated relation failed its exact check ({failure})", where=where,
                                fix=f"try another seed, or --method {self.engine} with symbolic parameters")
@@ -393,6 +400,10 @@ class _Reduced:
 
     def mod(self, theta, p: int) -> list[int]:
         return self.oracle.mod(self.full(theta), p)
+
+    def prefetch(self, thetas, p: int) -> None:
+        if hasattr(self.oracle, "prefetch"):
+            self.oracle.prefetch([self.full(t) for t in thetas], p)
 
     @property
     def support(self):
@@ -432,6 +443,11 @@ class _Zippel:
     def values(self, theta) -> list[int]:
         return self.oracle.mod(theta, self.p)
 
+    def prefetch(self, thetas) -> None:
+        """Let the oracle compute these points at once (in parallel where it can)."""
+        if hasattr(self.oracle, "prefetch"):
+            self.oracle.prefetch(list(thetas), self.p)
+
     def normalised(self, theta) -> list[int]:
         """``g_m(θ) = c_m / c_m0 · Π θ_i^e_i`` mod p."""
         p, vec = self.p, self.values(theta)
@@ -463,6 +479,7 @@ class _Zippel:
                 ts.append(self.draw(avoid=set(ts) | {0}))
                 if len(ts) < 3 or (len(ts) > 8 and len(ts) not in TESTED_AT):
                     continue
+                self.prefetch(self.anchor[:i] + (t,) + self.anchor[i + 1:] for t in ts)
                 vecs = [self.values(self.anchor[:i] + (t,) + self.anchor[i + 1:]) for t in ts]
                 mixed = [sum(a * b for a, b in zip(r, v)) % p for v in vecs]
                 for m0 in candidates:
@@ -645,7 +662,91 @@ def _expression(poly, oracle: _Oracle, params: list[str]) -> sp.Expr:
     return sp.Add(*terms)
 
 
-def _check(expr, poly, oracle: _Oracle, params, rng: random.Random, model) -> str:
+def _canonical(poly, oracle: _Oracle, params: list[str], model) -> sp.Expr:
+    """:func:`~rpinn.elimination.canonical.canonical` of the interpolated relation, computed on FLINT.
+
+    The content over the parameters (the gcd of the coefficients of the jet monomials) is divided out
+    first, so :func:`~rpinn.elimination.canonical.canonical_of` applies; only the result becomes sympy.
+    """
+    from ..canonical import canonical_of
+    from ..ring import Ring
+    syms = list(oracle.base) + [constant(q) for q in params]
+    ring = Ring(syms)
+    nb = len(oracle.base)
+    coeffs = {}
+    for m, d in poly.items():
+        coeffs[m] = ring.ctx.from_dict({(0,) * nb + tuple(mu): int(c) for mu, c in d.items()})
+    content = None
+    for c in coeffs.values():
+        content = c if content is None else content.gcd(c)
+        if content.is_constant():
+            break
+    full = {}
+    for m, c in coeffs.items():
+        if content is not None and not content.is_constant():
+            c = c / content
+        for mono, v in zip(c.monoms(), c.coeffs()):
+            full[tuple(oracle.support[m]) + tuple(int(x) for x in mono[nb:])] = int(v)
+    return canonical_of(ring, ring.ctx.from_dict(full), model.signals)
+
+
+def _value(poly_m: dict, theta) -> int:
+    v = 0
+    for mu, c in poly_m.items():
+        t = c
+        for x, k in zip(theta, mu):
+            if k:
+                t *= x ** k
+        v += t
+    return v
+
+
+def _vanishes_exactly(poly, oracle: _Oracle, params, model, seed: int, points: int) -> bool | None:
+    """Does the relation vanish exactly at ``points`` sampled trajectory points (jets of the model at
+    random exact rational states and parameters, :func:`~rpinn.elimination.sampling.sample_jets`)?
+
+    The relation is evaluated from its coefficient table in integer arithmetic (every parameter's
+    denominator raised to its degree bound), not through sympy: the same decision as
+    :func:`rpinn.elimination.check.vanishes` (exact zero), in seconds on 10^5 terms. ``None`` when a sample
+    is not rational (a numerically solved algebraic equation): then the sympy check decides.
+    """
+    from fractions import Fraction
+
+    from ..jets import jets_in
+    from ..sampling import sample_jets
+    probe = sp.Add(*oracle.base) if oracle.base else sp.Integer(0)
+    orders = jets_in(probe, frozenset(model.signals))
+    syms = [constant(q) for q in params]
+    top = [max((mu[j] for d in poly.values() for mu in d), default=0) for j in range(len(params))]
+    for i in range(points):
+        vals = sample_jets(model, orders, seed + i)
+        need = list(oracle.base) + syms
+        if not all(getattr(vals.get(s), "is_Rational", False) for s in need):
+            return None
+        th = [Fraction(int(vals[s].p), int(vals[s].q)) for s in syms]
+        tables = [[f.numerator ** k * f.denominator ** (top[j] - k) for k in range(top[j] + 1)]
+                  for j, f in enumerate(th)]
+        total = Fraction(0)
+        for m, d in poly.items():
+            c = 0
+            for mu, a in d.items():
+                t = a
+                for j, k in enumerate(mu):
+                    t *= tables[j][k]
+                c += t
+            if not c:
+                continue
+            mono = Fraction(1)
+            for s, k in zip(oracle.base, oracle.support[m]):
+                if k:
+                    mono *= Fraction(int(vals[s].p), int(vals[s].q)) ** k
+            total += c * mono
+        if total != 0:
+            return False
+    return True
+
+
+def _check(poly, oracle: _Oracle, params, rng: random.Random, model) -> str:
     """The exact checks of the module docstring (5); the failure, or ``""``."""
     if len(poly) != len(oracle.support):
         return f"{len(oracle.support) - len(poly)} monomials of the support got no coefficient"
@@ -653,23 +754,17 @@ def _check(expr, poly, oracle: _Oracle, params, rng: random.Random, model) -> st
     while theta in oracle.cache:
         theta = tuple(rng.randint(LOW, HIGH) for _ in params)
     fresh, modulus = oracle.fresh(theta)
-    ours = []
-    for m in range(len(oracle.support)):
-        v = 0
-        for mu, c in poly.get(m, {}).items():
-            t = c
-            for x, k in zip(theta, mu):
-                t *= x ** k
-            v += t
-        ours.append(v)
+    ours = [_value(poly.get(m, {}), theta) for m in range(len(oracle.support))]
     if modulus is not None:
         ours = [v % modulus for v in ours]
     m0 = next(i for i, c in enumerate(fresh) if c)
     if any((a * fresh[m0] - b * ours[m0]) % (modulus or 0) if modulus else a * fresh[m0] != b * ours[m0]
            for a, b in zip(ours, fresh)):
         return "at a fresh parameter point it is not proportional to the engine's relation there"
-    from ..check import vanishes
-    res = vanishes(model, expr, seed=7, points=2)
-    if not res.holds:
+    holds = _vanishes_exactly(poly, oracle, params, model, seed=7, points=2)
+    if holds is None:
+        from ..check import vanishes
+        holds = vanishes(model, _expression(poly, oracle, params), seed=7, points=2).holds
+    if not holds:
         return "it does not vanish on sampled trajectories of the model"
     return ""

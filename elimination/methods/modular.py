@@ -41,6 +41,7 @@ References
 from __future__ import annotations
 
 import random
+from dataclasses import dataclass
 
 import flint
 import sympy as sp
@@ -181,81 +182,320 @@ class LieProjection:
         self.N, self.e, self.D, self.ring = N, e, Dp, ring
         self.ysyms = [jet(y, k) for k in range(order + 1)]
         self.signal_syms = self.ysyms + self.ujets + self.csyms
-        self._terms = [self._split(q) for q in N + [Dp]]
         self.schedule: list[int] | None = None
         self.rng = random.Random(0)
+        self._build_full()
+        self.plan: _Plan | None = None
 
-    def _split(self, q):
-        """``[(exponents in states and input jets, integer coefficient, exponents in parameters)]``."""
+    # -- the full ring: states, input jets, constants, parameters, output jets ---------------------------
+    def _build_full(self) -> None:
+        nx, nu, nc, npar, n = self.nx, self.nu, self.nc, self.np, self.n
+        self.names = (tuple(f"x{i}" for i in range(nx)) + tuple(f"u{j}" for j in range(nu))
+                      + tuple(f"c{j}" for j in range(nc)) + tuple(f"t{j}" for j in range(npar))
+                      + tuple(f"y{k}" for k in range(n + 1)))
+        self.zctx = flint.fmpz_mpoly_ctx.get(self.names, "lex")
+        pad = (0,) * (n + 1)
+
+        def lift(q):
+            return self.zctx.from_dict({tuple(int(v) for v in m) + pad: int(c) for m, c in zip(q.monoms(), q.coeffs())})
+
+        self.Nz = [lift(q) for q in self.N]
+        self.Dz = lift(self.D)
+        gens = self.zctx.gens()
+        self.eqs_z = [gens[nx + nu + nc + npar + k] * self.Dz ** self.e[k] - self.Nz[k] for k in range(n + 1)]
+        self.tnames = self.names[nx + nu + nc: nx + nu + nc + npar]
+        self._nmod: dict[int, tuple] = {}
+
+    def _nctx(self, p: int):
+        if p not in self._nmod:
+            self._nmod[p] = (flint.nmod_mpoly_ctx.get(self.names, modulus=p, ordering="lex"), {})
+        return self._nmod[p]
+
+    def _to_mod(self, q, p: int):
+        ctx, _cache = self._nctx(p)
+        return ctx.from_dict({tuple(int(v) for v in m): int(c) % p for m, c in zip(q.monoms(), q.coeffs())})
+
+    def _variety_points(self, theta, p: int, count: int, rng: random.Random):
+        """``count`` random points (all variables) of the model's variety mod p at the parameters ``theta``
+        (``None``: random parameters too)."""
+        nx, nu, nc, npar = self.nx, self.nu, self.nc, self.np
+        _ctx, cache = self._nctx(p)
+        if "N" not in cache:
+            cache["N"] = ([self._to_mod(q, p) for q in self.Nz], self._to_mod(self.Dz, p))
+        Ns, Ds = cache["N"]
         out = []
-        for m, c in zip(q.monoms(), q.coeffs()):
-            m = [int(v) for v in m]
-            k = self.nx + self.nu + self.nc
-            out.append((tuple(m[:k]), int(c), tuple(m[k:])))
+        while len(out) < count:
+            th = list(theta) if theta is not None else [rng.randrange(1, p) for _ in range(npar)]
+            full = [rng.randrange(1, p) for _ in range(nx + nu + nc)] + [int(v) % p for v in th] + [0] * (self.n + 1)
+            d = int(Ds(*full))
+            if not d:
+                continue
+            dinv = pow(d, -1, p)
+            for k, (Nk, ek) in enumerate(zip(Ns, self.e)):
+                full[nx + nu + nc + npar + k] = int(Nk(*full)) * pow(dinv, ek, p) % p
+            out.append(full)
         return out
 
     def relation(self, theta: tuple[int, ...], p: int) -> dict[tuple[int, ...], int]:
         """``{exponents of (y-jets, input jets, constants): coefficient mod p}`` of the io-equation at ``θ0``
         (up to a scalar)."""
-        nx, nu, nc, n = self.nx, self.nu, self.nc, self.n
-        names = tuple(f"x{i}" for i in range(nx)) + tuple(f"u{j}" for j in range(nu)) + \
-            tuple(f"c{j}" for j in range(nc)) + tuple(f"y{k}" for k in range(n + 1))
-        ctx = flint.nmod_mpoly_ctx.get(names, modulus=p, ordering="lex")
-        pw = [[pow(v, k, p) for k in range(64)] for v in theta]
+        if self.plan is None:
+            self.analyse()
+        return self._evaluate(tuple(int(v) for v in theta), p)
 
-        def spec(terms, shift=None):
-            d = {}
-            for m, c, a in terms:
-                v = c % p
-                for i, k in enumerate(a):
-                    if k:
-                        v = v * (pw[i][k] if k < 64 else pow(theta[i], k, p)) % p
-                key = m + (0,) * (n + 1)
-                d[key] = (d.get(key, 0) + v) % p
-            return ctx.from_dict({k: v for k, v in d.items() if v})
+    # -- the plan: the order of the states, a prefix over Z, the steps at each point --------------------
+    def analyse(self) -> "_Plan":
+        """Choose the order of the states (at one point mod a 31-bit prime), eliminate over Z with symbolic
+        parameters while the polynomials stay small (the *prefix*), and decide how each later step's
+        resultants are cleared of extraneous factors at a point (the *suffix*)."""
+        p0 = STRUCTURE_PRIME
+        rng = random.Random(1)
+        theta0 = tuple(rng.randrange(2, p0) for _ in range(self.np))
+        order = self._schedule_at(theta0, p0)
+        self.schedule = order
+        alive, done = self._prefix(order)
+        self.plan_order_left = order[done:]
+        steps = self._suffix_plan(alive, order[done:], theta0, p0)
+        self.plan = _Plan(order=order, prefix=alive, done=done, steps=steps)
+        return self.plan
 
-        Ns = [spec(t) for t in self._terms[:-1]]
-        Ds = spec(self._terms[-1])
-        gens = ctx.gens()
-        eqs = [gens[nx + nu + nc + k] * Ds ** self.e[k] - Ns[k] for k in range(n + 1)]
-        pts = [self._point(Ns, Ds, p) for _ in range(2)]
-        order = self.schedule
-        chosen = []
-        alive = list(eqs)
-        todo = list(range(nx))
+    def _schedule_at(self, theta, p):
+        """The state order of the lookahead (module docstring) at one point mod p."""
+        ctx, _ = self._nctx(p)
+        eqs = [self._specialise(self._to_mod(q, p), theta) for q in self.eqs_z]
+        pts = self._variety_points(theta, p, 2, random.Random(2))
+        alive, todo, chosen = list(eqs), list(range(self.nx)), []
         while todo:
-            self.clock.check("the modular elimination")
-            if order is None:
-                i, alive = self._lookahead(alive, todo, names, pts)
-            else:
-                i = order[len(chosen)]
-                alive = self._step(alive, i, names, pts)
+            self.clock.check("the modular elimination (choosing the order of the states)")
+            i, alive = self._lookahead(alive, todo, self.names, pts)
             todo.remove(i)
             chosen.append(i)
-        if self.schedule is None:
-            self.schedule = chosen
-        alive = [q for q in alive if not q.is_zero()]
+        return chosen
+
+    def _specialise(self, q, theta):
+        return q.subs({t: int(v) for t, v in zip(self.tnames, theta)}) if self.np else q
+
+    def _small(self, p: int):
+        """The context of the steps at a point: the states left, input jets, constants, output jets."""
+        _ctx, cache = self._nctx(p)
+        if "small" not in cache:
+            left = {self.names[i] for i in self.plan_order_left}
+            names = tuple(v for v in self.names if v not in self.tnames and (not v.startswith("x") or v in left))
+            cache["small"] = (flint.nmod_mpoly_ctx.get(names, modulus=p, ordering="lex"), names)
+        return cache["small"]
+
+    def _at(self, q, theta, p):
+        """``q`` (mod p, full context) at the parameters ``theta``, in the small context."""
+        ctx, _names = self._small(p)
+        return self._specialise(q, theta).project_to_context(ctx)
+
+    def _small_points(self, pts, p):
+        _ctx, names = self._small(p)
+        idx = [self.names.index(v) for v in names]
+        return [[pt[j] for j in idx] for pt in pts]
+
+    def _prefix(self, order):
+        """Eliminate states in ``order`` over Z (symbolic parameters) while every polynomial has at most
+        ``PREFIX_TERMS`` terms and a step's cost estimate stays under ``PREFIX_COST``; then reduce the next
+        state's polynomials by pseudo-remainders (primitive parts) within the same limit."""
+        rng = random.Random(3)
+        pts = self._variety_points(None, CHECK_PRIME, 2, rng)
+        alive = list(self.eqs_z)
+        done = 0
+        for i in order:
+            self.clock.check("the modular elimination (symbolic prefix)")
+            if self._estimate(alive, i) > PREFIX_COST:
+                break
+            after = self._step_z(alive, i, pts)
+            if after is None:
+                break
+            alive, done = after, done + 1
+        if done < len(order):
+            alive = self._reduce_z(alive, order[done], pts)
+        return alive, done
+
+    def _vanish_mod(self, f, pts) -> bool:
+        fm = self._to_mod(f, CHECK_PRIME)
+        return all(int(fm(*pt)) == 0 for pt in pts)
+
+    def _prune_z(self, r, pts):
+        """The product of the irreducible factors (over Z) of ``r`` that vanish at both points, or None."""
+        if r.is_zero() or len(r) > PREFIX_TERMS:
+            return None
+        _c, facs = r.factor()
+        keep = [f for f, _e in facs if not f.is_constant() and self._vanish_mod(f, pts)]
+        if not keep:
+            return None
+        out = keep[0]
+        for f in keep[1:]:
+            out *= f
+        return out
+
+    def _step_z(self, alive, i, pts):
+        occ = [q for q in alive if int(q.degrees()[i]) > 0]
+        if not occ:
+            return alive
+        rest = [q for q in alive if int(q.degrees()[i]) == 0]
+        piv = min(occ, key=lambda q: (int(q.degrees()[i]), len(q)))
+        new = []
+        for q in occ:
+            if q is piv:
+                continue
+            self.clock.check("the modular elimination (symbolic prefix)")
+            r = self._prune_z(q.resultant(piv, self.names[i]), pts)
+            if r is None:
+                return None
+            new.append(r)
+        return rest + new
+
+    def _reduce_z(self, alive, i, pts):
+        """Replace the polynomials of state ``i`` by primitive pseudo-remainders by the pivot (the lowest degree
+        in ``x_i``) as long as they stay within ``PREFIX_TERMS``: the resultants at each point get smaller.
+        A content (in the other variables) is divided out only where it does not vanish on the model."""
+        alive = list(alive)
+        while True:
+            occ = [k for k, q in enumerate(alive) if int(alive[k].degrees()[i]) > 0]
+            if len(occ) < 2:
+                return alive
+            piv = min(occ, key=lambda k: (int(alive[k].degrees()[i]), len(alive[k])))
+            dp = int(alive[piv].degrees()[i])
+            target = [k for k in occ if k != piv and int(alive[k].degrees()[i]) >= dp]
+            if not target or dp == 0:
+                return alive
+            changed = False
+            for k in target:
+                self.clock.check("the modular elimination (pseudo-remainders)")
+                red = self._prem(alive[k], alive[piv], i)
+                if red is None:
+                    continue
+                cont = red[0]
+                for c in red[1:]:
+                    if not c.is_zero():
+                        cont = cont.gcd(c)
+                if not cont.is_constant() and not self._vanish_mod(cont, pts):
+                    red = [c / cont if not c.is_zero() else c for c in red]
+                x = self.zctx.gens()[i]
+                poly = self.zctx.from_dict({})
+                for d, c in enumerate(red):
+                    if not c.is_zero():
+                        poly += c * x ** d
+                poly = poly.primitive()[1]
+                if poly.is_zero() or int(poly.degrees()[i]) == 0 or len(poly) > PREFIX_TERMS:
+                    continue
+                alive[k] = poly
+                changed = True
+            if not changed:
+                return alive
+
+    def _coeffs(self, q, i):
+        d: dict[int, dict] = {}
+        for m, c in zip(q.monoms(), q.coeffs()):
+            m = [int(v) for v in m]
+            k, m[i] = m[i], 0
+            d.setdefault(k, {})[tuple(m)] = int(c)
+        top = max(d)
+        return [self.zctx.from_dict(d.get(k, {})) for k in range(top + 1)]
+
+    def _prem(self, q, piv, i):
+        """The coefficients (in ``x_i``) of the pseudo-remainder of ``q`` by ``piv``, or None when too large."""
+        A, B = self._coeffs(piv, i), self._coeffs(q, i)
+        la = A[-1]
+        while len(B) >= len(A):
+            lb, sh = B[-1], len(B) - len(A)
+            nb = [c * la for c in B]
+            for j, c in enumerate(A):
+                nb[j + sh] -= lb * c
+            nb.pop()
+            while nb and nb[-1].is_zero():
+                nb.pop()
+            if sum(len(c) for c in nb) > PREM_TERMS:
+                return None
+            B = nb
+            if not B:
+                return None
+        return B
+
+    def _suffix_plan(self, alive, order, theta, p):
+        """At one point mod p: the pivot of each remaining step, and for each resultant how to drop its
+        extraneous factors at later points (``_Prune``)."""
+        cur = [self._at(self._to_mod(q, p), theta, p) for q in alive]
+        pts = self._small_points(self._variety_points(theta, p, 2, random.Random(4)), p)
+        _sctx, snames = self._small(p)
+        steps = []
+        for i in order:
+            self.clock.check("the modular elimination (planning the steps)")
+            j = snames.index(self.names[i])
+            occ = [k for k, q in enumerate(cur) if int(q.degrees()[j]) > 0]
+            rest = [k for k, q in enumerate(cur) if int(q.degrees()[j]) == 0]
+            piv = min(occ, key=lambda k: (int(cur[k].degrees()[j]), len(cur[k])))
+            prunes, new = [], []
+            for k in occ:
+                if k == piv:
+                    continue
+                r = cur[k].resultant(cur[piv], self.names[i])
+                if r.is_zero():
+                    raise EliminationError("a resultant of the modular elimination vanished identically",
+                                           where=self.clock.what, fix="use Interpolation(engine='derivation')")
+                _c, facs = r.factor()
+                kept = [f for f, _e in facs if not f.is_constant() and all(int(f(*pt)) == 0 for pt in pts)]
+                dropped = [f for f, _e in facs if not f.is_constant() and f not in kept]
+                if not kept:
+                    raise EliminationError("no factor of a resultant vanishes on the model (modular elimination)",
+                                           where=self.clock.what, fix="use Interpolation(engine='derivation')")
+                prunes.append(_Prune.of(kept, dropped, snames))
+                out = kept[0]
+                for f in kept[1:]:
+                    out *= f
+                new.append(out)
+            steps.append((i, piv, tuple(occ), prunes))
+            cur = [cur[k] for k in rest] + new
+        if len([q for q in cur if not q.is_zero()]) != 1:
+            raise EliminationError(f"the modular elimination left {len(cur)} relations (expected one)",
+                                   where=self.clock.what, fix="use Interpolation(engine='derivation')")
+        return steps
+
+    def factor_free(self) -> bool:
+        """True when no step at a point factorises (any word-size prime will do, not only 31-bit ones)."""
+        if self.plan is None:
+            self.analyse()
+        return all(pr.mode != "factor" for _i, _piv, _occ, prunes in self.plan.steps for pr in prunes)
+
+    def _evaluate(self, theta, p):
+        nx, nu, nc, npar = self.nx, self.nu, self.nc, self.np
+        _ctx, cache = self._nctx(p)
+        if "prefix" not in cache:
+            cache["prefix"] = [self._to_mod(q, p) for q in self.plan.prefix]
+        cur = [self._at(q, theta, p) for q in cache["prefix"]]
+        _sctx, snames = self._small(p)
+        rng = random.Random(hash((theta, p)) & 0xFFFFFFFF)
+        pts = None
+        for i, piv, occ, prunes in self.plan.steps:
+            self.clock.check("the modular elimination")
+            j = snames.index(self.names[i])
+            have = [k for k, q in enumerate(cur) if int(q.degrees()[j]) > 0]
+            if tuple(have) != occ:
+                raise EliminationError("a parameter point changed the structure of the modular elimination "
+                                       "(a degree dropped)", where=self.clock.what,
+                                       fix="try another seed, or Interpolation(engine='derivation')")
+            rest = [k for k, q in enumerate(cur) if int(q.degrees()[j]) == 0]
+            new = []
+            for k, pr in zip([k for k in occ if k != piv], prunes):
+                r = cur[k].resultant(cur[piv], self.names[i])
+                if pr.mode == "factor" and pts is None:
+                    pts = self._small_points(self._variety_points(theta, p, 2, rng), p)
+                new.append(pr.apply(r, p, rng, pts, self))
+            cur = [cur[k] for k in rest] + new
+        alive = [q for q in cur if not q.is_zero()]
         if len(alive) != 1:
             raise EliminationError(f"the modular elimination left {len(alive)} relations (expected one)",
                                    where=self.clock.what, fix="use Interpolation(engine='derivation')")
         out = {}
+        nl = len(self.plan_order_left)
         for m, c in zip(alive[0].monoms(), alive[0].coeffs()):
             m = [int(v) for v in m]
-            ym = m[nx + nu + nc:]
-            out[tuple(ym) + tuple(m[nx: nx + nu + nc])] = int(c) * pow(self.gl, sum(ym), p) % p
+            ym = m[nl + nu + nc:]
+            out[tuple(ym) + tuple(m[nl: nl + nu + nc])] = int(c) * pow(self.gl, sum(ym), p) % p
         return out
-
-    def _point(self, Ns, Ds, p):
-        """A random point ``(x, u-jets, y-jets)`` of the variety mod p (``D ≠ 0``)."""
-        while True:
-            xu = [self.rng.randrange(1, p) for _ in range(self.nx + self.nu + self.nc)]
-            full = xu + [0] * (self.n + 1)
-            d = int(Ds(*full))
-            if d:
-                break
-        dinv = pow(d, -1, p)
-        ys = [int(Nk(*full)) * pow(dinv, ek, p) % p for Nk, ek in zip(Ns, self.e)]
-        return xu + ys
 
     def _step(self, alive, i, names, pts):
         """Eliminate state ``i``: resultants with the pivot of lowest degree (then fewest terms), pruned."""
@@ -312,6 +552,72 @@ class LieProjection:
         return out
 
 
+#: the prime of the structure point (the state order, the plan of the steps): 31 bits, for ``factor``
+STRUCTURE_PRIME = 2147483629
+#: the prime at which factors over Z are tested for vanishing on the model (random points)
+CHECK_PRIME = 4611686018427387847
+#: largest polynomial of the symbolic prefix (terms), and largest cost estimate of one of its steps
+PREFIX_TERMS = 4000
+PREFIX_COST = 2_000_000
+#: largest pseudo-remainder before its content is divided out (terms)
+PREM_TERMS = 100_000
+
+
+@dataclass(frozen=True)
+class _Plan:
+    order: list
+    prefix: list
+    done: int
+    steps: list
+
+
+@dataclass(frozen=True)
+class _Prune:
+    """How a resultant at a point is cleared of the factors that do not vanish on the model.
+
+    ``none``: it has none (at the structure point); ``gcd``: every extraneous factor is free of the
+    variables ``probe`` and every wanted factor has one of them, so the extraneous part is the gcd of
+    the resultant at two random values of ``probe`` (no factorisation: any prime); ``factor``: the
+    irreducible factors are tested at two points of the model, as at the structure point.
+    """
+
+    mode: str
+    probe: tuple = ()
+
+    @staticmethod
+    def of(kept, dropped, names) -> "_Prune":
+        if not dropped:
+            return _Prune("none")
+
+        def used(f):
+            return {names[j] for j, d in enumerate(f.degrees()) if int(d) > 0}
+
+        extra = set().union(*(used(f) for f in dropped))
+        probe = set().union(*(used(f) for f in kept)) - extra
+        if probe and all(used(f) & probe for f in kept):
+            return _Prune("gcd", tuple(sorted(probe)))
+        return _Prune("factor")
+
+    def apply(self, r, p, rng, pts, engine):
+        if r.is_zero():
+            raise EliminationError("a resultant of the modular elimination vanished identically",
+                                   where=engine.clock.what, fix="use Interpolation(engine='derivation')")
+        if self.mode == "none":
+            return r
+        if self.mode == "gcd":
+            a = r.subs({v: rng.randrange(1, p) for v in self.probe})
+            b = r.subs({v: rng.randrange(1, p) for v in self.probe})
+            g = a.gcd(b)
+            return r if g.is_constant() else r / g
+        return engine._prune(r, pts)
+
+
+def _out_of_reach(exc: BudgetExceededError) -> BudgetExceededError:
+    return BudgetExceededError(f"{exc.what}; not even the relation at one specialised parameter point "
+                               "(modulo a prime) was found: it is out of reach at any parameter values",
+                               file=exc.file, where=exc.where, fix=exc.fix)
+
+
 class ModularOracle:
     """:class:`LieProjection` as the oracle of :mod:`.interpolation`: vectors mod p over one support (cached).
 
@@ -319,32 +625,71 @@ class ModularOracle:
     point, must be the same at the second, and may lose (never gain) a monomial later.
     """
 
-    def __init__(self, problem: EliminationProblem, params: list[str], clock, max_points: int, primes):
+    def __init__(self, problem: EliminationProblem, params: list[str], clock, max_points: int, primes=None,
+                 workers: int = 1):
         self.engine = LieProjection(problem, params, clock)
+        try:
+            self.engine.analyse()
+        except BudgetExceededError as exc:
+            raise _out_of_reach(exc) from None
+        if primes is None:
+            from .interpolation import MODULAR_PRIMES, PRIMES
+            primes = PRIMES if self.engine.factor_free() else MODULAR_PRIMES
         self.params, self.clock, self.max_points, self.primes = list(params), clock, max_points, tuple(primes)
+        self.workers = max(1, int(workers))
         self.base = list(self.engine.signal_syms)
         self.cache: dict[tuple[tuple[int, ...], int], list[int]] = {}
         self.support: list[tuple[int, ...]] | None = None
 
-    def mod(self, theta: tuple[int, ...], p: int) -> list[int]:
-        """The io-equation's coefficient vector at ``theta`` modulo ``p`` (up to a scalar)."""
+    def _room(self, extra: int = 1) -> None:
         from ..budget import budget_exceeded
-        key = (tuple(int(v) for v in theta), p)
-        if key in self.cache:
-            return self.cache[key]
-        if len(self.cache) >= self.max_points:
+        if len(self.cache) + extra > self.max_points:
             raise budget_exceeded(f"more than {self.max_points} specialised eliminations needed",
                                   where=self.clock.what, fix="raise Interpolation(max_points=...), or try another "
                                   "--method")
+
+    def mod(self, theta: tuple[int, ...], p: int) -> list[int]:
+        """The io-equation's coefficient vector at ``theta`` modulo ``p`` (up to a scalar)."""
+        key = (tuple(int(v) for v in theta), p)
+        if key in self.cache:
+            return self.cache[key]
+        self._room()
         try:
             self.clock.check("a specialised modular elimination")
             rel = self.engine.relation(key[0], p)
         except BudgetExceededError as exc:
             if self.support is not None:
                 raise
-            raise BudgetExceededError(f"{exc.what}; not even the relation at one specialised parameter point "
-                                      "(modulo a prime) was found: it is out of reach at any parameter values",
-                                      file=exc.file, where=exc.where, fix=exc.fix) from None
+            raise _out_of_reach(exc) from None
+        return self._store(key, rel)
+
+    def prefetch(self, thetas, p: int) -> None:
+        """Compute the vectors at ``thetas`` (mod p) not cached yet, split over ``workers`` forked processes."""
+        from ..runner import Killed, run_parallel
+        keys = []
+        for theta in thetas:
+            key = (tuple(int(v) for v in theta), p)
+            if key not in self.cache and key not in keys:
+                keys.append(key)
+        if self.workers < 2 or len(keys) < 2 * self.workers or self.support is None:
+            return  # computed one at a time by mod()
+        self._room(len(keys))
+        self.clock.check("a specialised modular elimination")
+        engine = self.engine
+        chunks = [keys[k::self.workers] for k in range(self.workers)]
+
+        def job(chunk):
+            return lambda: [engine.relation(key[0], key[1]) for key in chunk]
+
+        try:
+            results = run_parallel([job(c) for c in chunks if c], self.clock.remaining(), where=self.clock.what)
+        except Killed:
+            raise self.clock.exceeded("the specialised modular eliminations (parallel)") from None
+        for chunk, rels in zip([c for c in chunks if c], results):
+            for key, rel in zip(chunk, rels):
+                self._store(key, rel)
+
+    def _store(self, key, rel) -> list[int]:
         if self.support is None:
             self.support = sorted(rel, reverse=True)
         extra = set(rel) - set(self.support)

@@ -71,11 +71,20 @@ def ben_or_tiwari(z, size: int):
     seqs: list[list[int]] = [[] for _ in range(size)]
     done: dict[int, object] = {}
     i, check_at = 0, 8
+    last_batch = 0
+
+    def point(i):
+        w = pow(omega, i, p)
+        return tuple(pow(w, K[j], p) for j in range(n))
+
     while len(done) < size:
         z.clock.check("sparse interpolation (Ben-Or–Tiwari)")
         i += 1
-        w = pow(omega, i, p)
-        theta = tuple(pow(w, K[j], p) for j in range(n))
+        if hasattr(z, "prefetch") and (i == 1 or i == last_batch + 1):
+            upto = max(check_at, i)
+            z.prefetch(point(j) for j in range(i, upto + 1))
+            last_batch = upto
+        theta = point(i)
         g = z.normalised(theta)
         for m in range(size):
             if m not in done:
@@ -99,34 +108,84 @@ def ben_or_tiwari(z, size: int):
         z.progress = (f"Ben-Or–Tiwari modulo {p}: {len(done)} of {size} coefficients finished after {i} points "
                       f"({terms} terms)" + (f", an unfinished one has at least {low} terms" if low else ""))
     z.bt_points = i
+    z.clock.check("sparse interpolation (the monomials)")
+    chirp = _Chirp(omega, B, max((lam.degree() for lam in done.values() if lam is not None), default=0), ctx) \
+        if B <= CHIRP_LIMIT else None
     out = []
     for m in range(size):
         lam = done[m]
         if lam is None:
             out.append({})
             continue
-        out.append(_terms(lam, seqs[m], table, K, z, p))
+        if m % 64 == 0:
+            z.clock.check("sparse interpolation (the monomials)")
+        out.append(_terms(lam, seqs[m], table, K, z, p, chirp))
     return out
 
 
-def _terms(lam, seq, table, K, z, p) -> dict[tuple[int, ...], int]:
+#: largest Kronecker bound at which the roots are found by one chirp transform (else FLINT's root finding)
+CHIRP_LIMIT = 400_000
+
+
+class _Chirp:
+    """``Λ(ω^e)`` for every ``e < B`` in one polynomial product (Bluestein's chirp transform).
+
+    With ``e j = C(e+j, 2) − C(e, 2) − C(j, 2)``, ``Λ(ω^e) = ω^(−C(e,2)) Σ_j λ_j ω^(−C(j,2)) ω^(C(e+j,2))``:
+    the correlation of ``λ_j ω^(−C(j,2))`` with the chirp ``ω^(C(k,2))``. The roots of a ``Λ`` whose roots
+    are all ``ω^e`` with ``e < B`` are then read off, with their exponents, in ``O(B log B)`` instead of
+    a root finding of degree ``t`` (which dominates on large coefficients: about 1 s at 2 000 terms).
+    """
+
+    def __init__(self, omega: int, B: int, tmax: int, ctx):
+        p = ctx.modulus()
+        self.B, self.ctx, self.p, self.omega = B, ctx, int(p), omega
+        n = B + tmax + 1
+        chirp, w, c = [], 1, 1  # c = ω^C(k,2), w = ω^k
+        for _k in range(n):
+            chirp.append(c)
+            c = c * w % self.p
+            w = w * omega % self.p
+        self.chirp = chirp
+        self.b = ctx(chirp)
+        inv = pow(omega, -1, self.p)
+        self.inv_chirp, c, w = [], 1, 1
+        for _j in range(tmax + 1):
+            self.inv_chirp.append(c)
+            c = c * w % self.p
+            w = w * inv % self.p
+
+    def zeros(self, lam) -> list[int]:
+        """The exponents ``e < B`` with ``Λ(ω^e) = 0``."""
+        t = lam.degree()
+        lc = [int(c) for c in lam.coeffs()]
+        a_rev = self.ctx([lc[t - j] * self.inv_chirp[t - j] % self.p for j in range(t + 1)])
+        prod = (a_rev * self.b).coeffs()
+        return [e for e in range(self.B) if t + e >= len(prod) or int(prod[t + e]) == 0]
+
+
+def _terms(lam, seq, table, K, z, p, chirp=None) -> dict[tuple[int, ...], int]:
     t = lam.degree()
-    roots = [int(r) for r, mult in lam.roots() if mult == 1]
-    es = [table.get(r) for r in roots]
+    if chirp is not None:
+        es = chirp.zeros(lam)
+        roots = [pow(chirp.omega, e, p) for e in es]
+    else:
+        roots = [int(r) for r, mult in lam.roots() if mult == 1]
+        es = [table.get(r) for r in roots]
     if len(roots) != t or any(e is None for e in es):
         raise EliminationError("Ben-Or–Tiwari found no consistent set of monomials (the degree bounds or the early "
                                "termination were wrong)", where=z.clock.what, fix="try another seed, or "
                                "Interpolation(engine='derivation')")
-    # a_i = Σ c_k r_k^i for i = 1..t (a transposed Vandermonde system), solved in O(t^2):
-    # with q_k = Λ / (z - r_k), Σ_j q_k[j] a_(j+1) = c_k r_k Λ'(r_k)
+    # a_i = Σ c_k r_k^i for i = 1..t (a transposed Vandermonde system): with
+    # N = (Λ · Σ_j a_(t-j) z^j) div z^t, N(r_k) = c_k r_k Λ'(r_k) (Σ_i a_i z^-i = Σ_k c_k r_k / (z - r_k))
     ctx = lam.context() if hasattr(lam, "context") else flint.fmpz_mod_poly_ctx(p)
     rev = ctx([x % p for x in reversed(seq[:t])])  # coefficient j: a_(t-j)
+    N = (lam * rev).right_shift(t)
     dlam = lam.derivative()
+    nv = N.multipoint_evaluate(roots)
+    dv = dlam.multipoint_evaluate(roots)
     out = {}
-    for r, e in zip(roots, es):
-        q = lam // ctx([-r % p, 1])
-        num = int((q * rev)[t - 1])
-        den = r * int(dlam(r)) % p
+    for r, e, num, d in zip(roots, es, nv, dv):
+        den = r * int(d) % p
         expo = tuple((e // K[j]) % (z.d[j] + 1) for j in range(z.n))
-        out[expo] = num * pow(den, -1, p) % p
+        out[expo] = int(num) * pow(den, -1, p) % p
     return out

@@ -125,7 +125,7 @@ def test_the_time_budget_holds():
 def test_options_and_provenance():
     assert REGISTRY["interpolation"] is Interpolation and Interpolation.whole_model is False
     assert Interpolation().provenance() == {"method": "interpolation", "options": {
-        "engine": "derivation", "max_points": 4000, "primes": 0, "seed": 0, "symmetries": True}}
+        "engine": "derivation", "max_points": 4000, "primes": 0, "seed": 0, "symmetries": True, "workers": 0}}
     with pytest.raises(ValueError, match="engine must be one of"):
         Interpolation(engine="interpolation")
     with pytest.raises(ValueError, match="engine must be one of"):
