@@ -29,6 +29,7 @@ References
 from __future__ import annotations
 
 from fractions import Fraction
+from math import lcm
 
 import sympy as sp
 
@@ -88,17 +89,25 @@ class Scalings:
             return sum((k * self.jet_weight(v, s) for s, k in zip(base, support[m]) if k), Fraction(0))
 
         w0 = [wt(v, m0) for v in rows]
-        raw: dict[int, dict[tuple[int, ...], list]] = {}
-        for m, terms in poly.items():
+        # beta = Ainv (w0 - w(m) - wfree alpha) is affine in alpha: beta = b_m - G alpha; all of it times a
+        # common denominator L, so the 10^5 terms of a large relation cost integer operations only
+        nr, nf = len(rows), len(self.fixed)
+        G = [[sum((Ainv[j][r] * wfree[r][i] for r in range(nr)), Fraction(0)) for i in range(len(free))]
+             for j in range(nf)]
+        bm = {}
+        for m in poly:
             wm = [wt(v, m) for v in rows]
+            bm[m] = [sum((Ainv[j][r] * (w0[r] - wm[r]) for r in range(nr)), Fraction(0)) for j in range(nf)]
+        L = lcm(1, *[x.denominator for row in G for x in row], *[x.denominator for b in bm.values() for x in b])
+        Gi = [[int(x * L) for x in row] for row in G]
+        raw: dict[int, dict[tuple[int, ...], tuple]] = {}
+        for m, terms in poly.items():
+            b = [int(x * L) for x in bm[m]]
             for alpha, c in terms.items():
-                rhs = [w0[r] - wm[r] - sum((w * a for w, a in zip(wfree[r], alpha)), Fraction(0))
-                       for r in range(len(rows))]
-                beta = [sum((x * y for x, y in zip(row, rhs)), Fraction(0)) for row in Ainv]
-                raw.setdefault(m, {})[alpha] = (beta, c)
+                raw.setdefault(m, {})[alpha] = ([b[j] - sum(g * a for g, a in zip(Gi[j], alpha)) for j in range(nf)], c)
         if not raw:
             return poly
-        lows = [min(b[j] for d in raw.values() for b, _c in d.values()) for j in range(len(self.fixed))]
+        lows = [min(b[j] for d in raw.values() for b, _c in d.values()) for j in range(nf)]
         out: dict[int, dict[tuple[int, ...], int]] = {}
         for m, d in raw.items():
             for alpha, (beta, c) in d.items():
@@ -106,11 +115,11 @@ class Scalings:
                 for i, a in zip(free, alpha):
                     full[i] = a
                 for j, (b, lo) in enumerate(zip(beta, lows)):
-                    e = b - lo
-                    if e.denominator != 1:
-                        return (f"the scaling symmetry gives the exponent {e} of {self.params[self.fixed[j]]}, "
-                                "not an integer")
-                    full[self.fixed[j]] = int(e)
+                    e, r = divmod(b - lo, L)
+                    if r:
+                        return (f"the scaling symmetry gives the exponent {Fraction(b - lo, L)} of "
+                                f"{self.params[self.fixed[j]]}, not an integer")
+                    full[self.fixed[j]] = e
                 key = tuple(full)
                 out.setdefault(m, {})[key] = out.get(m, {}).get(key, 0) + c
         return out

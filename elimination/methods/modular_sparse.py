@@ -159,8 +159,16 @@ class _Chirp:
         t = lam.degree()
         lc = [int(c) for c in lam.coeffs()]
         a_rev = self.ctx([lc[t - j] * self.inv_chirp[t - j] % self.p for j in range(t + 1)])
-        prod = (a_rev * self.b).coeffs()
-        return [e for e in range(self.B) if t + e >= len(prod) or int(prod[t + e]) == 0]
+        vals = (a_rev * self.b).coeffs()[t: t + self.B]
+        out, e = [], -1
+        while True:  # list.index compares in C: much faster than a Python loop over B values
+            try:
+                e = vals.index(0, e + 1)
+            except ValueError:
+                break
+            out.append(e)
+        out.extend(range(len(vals), self.B))  # trailing zero coefficients are not stored
+        return out
 
 
 def _terms(lam, seq, table, K, z, p, chirp=None) -> dict[tuple[int, ...], int]:

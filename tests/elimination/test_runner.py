@@ -75,3 +75,28 @@ def test_no_fork_runs_in_process(monkeypatch):
     monkeypatch.setenv("RPINN_NO_FORK", "1")
     assert run_killable(lambda: os.getpid(), 10, where="t") == os.getpid()
     assert derive(load_system("two_compartment"), "groebner").arrs[0].orders == {"u": 1, "y": 2}
+
+
+def test_parallel_children_answer_in_order_at_the_same_time():
+    from rpinn.elimination.runner import forking, run_parallel
+    if not forking():
+        pytest.skip("no fork here")
+    t = time.perf_counter()
+    got = run_parallel([lambda k=k: (k, os.getpid(), time.sleep(0.5)) for k in range(3)], 10, where="t")
+    assert [g[0] for g in got] == [0, 1, 2]
+    assert len({g[1] for g in got} | {os.getpid()}) == 4  # three children, none of them this process
+    assert time.perf_counter() - t < 1.4  # together, not one after another (1.5 s)
+
+
+def test_parallel_children_are_killed_at_the_deadline_and_errors_come_back():
+    from rpinn.elimination.runner import run_parallel
+    t = time.perf_counter()
+    with pytest.raises(Killed):
+        run_parallel([lambda: time.sleep(30), lambda: 1], 0.3, where="t")
+    assert time.perf_counter() - t < 2
+
+    def structural():
+        raise StructuralError("no plan", file="m.yaml", where="MSO2", fix="raise it")
+
+    with pytest.raises(StructuralError, match="no plan"):
+        run_parallel([lambda: 1, structural], 10, where="t")

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 import pytest
 
@@ -139,3 +140,94 @@ def test_a_first_point_out_of_time_says_so():
     from rpinn.elimination.arr import BudgetExceededError
     with pytest.raises(BudgetExceededError, match="not even the relation at one specialised parameter point"):
         Interpolation(engine="modular").eliminate(problem("rosenzweig_macarthur"), Budget(seconds=1e-9))
+
+
+# -- the engine's plan: a symbolic prefix over Z, then planned steps at each point -------------------------
+
+SIWR = Path(__file__).resolve().parents[3] / "bench" / "models" / "siwr.yaml"
+
+
+def siwr_problem():
+    model = load_model(SIWR)
+    m = msos_of(model)[0]
+    return EliminationProblem(model, m.name, tuple(m.equations), m.plan)
+
+
+def test_siwr_plan_eliminates_three_states_over_z_and_needs_no_factorisation():
+    """SIWR (bench/models/siwr.yaml): I, W and R go over Z with symbolic parameters in well under a
+    second; the last resultant, at a point, has only extraneous factors free of y''' and y'''' (the
+    gcd pruning), so no factorisation is needed and 62-bit primes can be used."""
+    from rpinn.elimination.budget import Clock
+    from rpinn.elimination.methods.modular import ModularOracle
+    params = sorted(load_model(SIWR).parameters)
+    oracle = ModularOracle(siwr_problem(), params, Clock(Budget(seconds=60), "t"), 100)
+    plan = oracle.engine.plan
+    assert plan.done == 3 and len(plan.steps) == 1
+    assert [pr.mode for pr in plan.steps[0][3]] == ["gcd"]
+    assert oracle.primes == I.PRIMES  # 62-bit
+
+
+def test_the_planned_steps_give_the_factored_relation_at_every_point():
+    """At random points the planned relation equals the one of the old path (every resultant factored,
+    the factors that vanish on the model kept), up to a scalar."""
+    import random
+
+    from rpinn.elimination.budget import Clock
+    p = I.MODULAR_PRIMES[0]
+    params = sorted(load_model(SIWR).parameters)
+    lie = LieProjection(siwr_problem(), params, Clock(Budget(seconds=60), "t"))
+    lie.analyse()
+    rng = random.Random(5)
+    for _ in range(3):
+        theta = tuple(rng.randrange(2, p) for _ in params)
+        got = lie.relation(theta, p)
+        # the old path: every state at the point, every resultant factored and pruned
+        eqs = [lie._specialise(lie._to_mod(q, p), theta) for q in lie.eqs_z]
+        pts = lie._variety_points(theta, p, 2, random.Random(9))
+        alive = eqs
+        for i in lie.plan.order:
+            occ = [q for q in alive if int(q.degrees()[i]) > 0]
+            piv = min(occ, key=lambda q: (int(q.degrees()[i]), len(q)))
+            alive = [q for q in alive if int(q.degrees()[i]) == 0] + \
+                [lie._prune(q.resultant(piv, lie.names[i]), pts) for q in occ if q is not piv]
+        assert len(alive) == 1
+        a, b = lie.nx, lie.nx + lie.nu + lie.nc
+        base = b + lie.np
+        ref = {tuple(int(v) for v in m[base:]) + tuple(int(v) for v in m[a:b]): int(c)
+               for m, c in zip(alive[0].monoms(), alive[0].coeffs())}
+        assert set(ref) == set(got)
+        k = next(iter(ref))
+        scale = got[k] * pow(ref[k], -1, p) % p
+        assert all(got[m] == ref[m] * scale % p for m in ref)
+
+
+def test_parallel_points_give_the_same_relation():
+    p = problem("rosenzweig_macarthur")
+    one = Interpolation(engine="modular", workers=1).eliminate(p, Budget(seconds=60))
+    two = Interpolation(engine="modular", workers=2).eliminate(p, Budget(seconds=60))
+    assert one == two == Derivation().eliminate(p, Budget(seconds=60))
+
+
+def test_the_exact_vanishing_check_catches_one_wrong_coefficient():
+    """The integer-arithmetic check of the interpolated table (used instead of sympy on 10^5 terms)."""
+    prob = problem("rosenzweig_macarthur")
+    method = Interpolation(engine="modular", workers=1)
+    captured = {}
+    real = I._check
+
+    def spy(poly, oracle, params_, rng, model):
+        captured.update(poly=poly, oracle=oracle, params=params_, model=model)
+        return real(poly, oracle, params_, rng, model)
+
+    I._check = spy
+    try:
+        method.eliminate(prob, Budget(seconds=60))
+    finally:
+        I._check = real
+    poly, oracle = captured["poly"], captured["oracle"]
+    assert I._vanishes_exactly(poly, oracle, captured["params"], captured["model"], seed=7, points=2) is True
+    m = max(poly, key=lambda k: len(poly[k]))
+    mu = next(iter(poly[m]))
+    bad = {k: dict(v) for k, v in poly.items()}
+    bad[m][mu] += 1
+    assert I._vanishes_exactly(bad, oracle, captured["params"], captured["model"], seed=7, points=2) is False

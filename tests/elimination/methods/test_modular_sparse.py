@@ -1,0 +1,27 @@
+"""Ben-Or–Tiwari's root step by one chirp transform (modular_sparse._Chirp)."""
+from __future__ import annotations
+
+import flint
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rpinn.elimination.methods import interpolation as I
+from rpinn.elimination.methods import modular_sparse as MS
+
+P = I.PRIMES[0]
+OMEGA = 3  # any unit: the transform does not need a primitive root, only distinct powers below B
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(min_value=20, max_value=3000).flatmap(
+    lambda B: st.tuples(st.just(B), st.sets(st.integers(min_value=0, max_value=B - 1), min_size=1, max_size=60))))
+def test_the_chirp_finds_exactly_the_exponents_of_the_roots(case):
+    B, exps = case
+    ctx = flint.fmpz_mod_poly_ctx(P)
+    lam = ctx([1])
+    for e in exps:
+        lam = lam * ctx([-pow(OMEGA, e, P) % P, 1])
+    chirp = MS._Chirp(OMEGA, B, lam.degree(), ctx)
+    assert chirp.zeros(lam) == sorted(exps)
+    # FLINT's root finding agrees
+    assert sorted(int(r) for r, _m in lam.roots()) == sorted(pow(OMEGA, e, P) for e in exps)
