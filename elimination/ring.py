@@ -30,7 +30,7 @@ import sympy as sp
 
 from .jets import constant, jet, split
 
-__all__ = ["Ring", "JetRing", "JetVar", "OrderOverflow", "primitive", "free_of"]
+__all__ = ["Ring", "JetRing", "JetVar", "OrderOverflow", "primitive", "free_of", "to_sympy_terms"]
 
 
 class Ring:
@@ -80,15 +80,9 @@ class Ring:
         return self.ctx.from_dict(d)
 
     def to_sympy(self, poly: flint.fmpz_mpoly) -> sp.Expr:
-        """Expanded sympy expression of a flint polynomial."""
-        out = []
-        for monom, c in zip(poly.monoms(), poly.coeffs()):
-            factors = [sp.Integer(int(c))]
-            for i, e in enumerate(monom):
-                if int(e):
-                    factors.append(self.symbols[i] ** int(e))
-            out.append(sp.Mul(*factors))
-        return sp.Add(*out)
+        """Expanded sympy expression of a flint polynomial (:func:`to_sympy_terms`)."""
+        return to_sympy_terms(self.symbols, [(tuple(int(e) for e in m), int(c))
+                                             for m, c in zip(poly.monoms(), poly.coeffs())])
 
     def zero(self) -> flint.fmpz_mpoly:
         """The zero polynomial."""
@@ -133,6 +127,68 @@ class Ring:
                 m[i] = 0
                 d[tuple(m)] = c
         return self.ctx.from_dict(d)
+
+
+def _class_key(cls) -> tuple:
+    """The class part of :meth:`sympy.Basic.compare` (``sympy.core.basic._cmp_name``) as a sort key."""
+    from sympy.core.basic import ordering_of_classes
+    name = cls.__name__
+    try:
+        return (ordering_of_classes.index(name), name)
+    except ValueError:
+        return (len(ordering_of_classes) + 1, name)
+
+
+def _sort_key(expr) -> tuple:
+    """A key whose order is :meth:`sympy.Basic.compare`'s on the expressions a polynomial is made of
+    (integers, symbols, powers, products): class, then length of the hashable content, then its items."""
+    content = expr._hashable_content()
+    return (_class_key(type(expr)), len(content),
+            tuple(_sort_key(x) if isinstance(x, sp.Basic) else x for x in content))
+
+
+def to_sympy_terms(symbols, terms) -> sp.Expr:
+    """``Σ c · Π symbols[i]**e_i`` over ``terms = [(exponents, c)]`` as the expanded sympy expression that
+    ``sp.Add(*[sp.Mul(c, *powers)])`` builds, without sympy's flattening.
+
+    ``Mul`` and ``Add`` keep their arguments sorted by ``Basic.compare`` (number first); here the
+    arguments are put in that order by :func:`_sort_key` (computed once per distinct factor) and the
+    objects made with ``_from_args``. On 2·10^5 terms this is about ten times faster than the sympy
+    constructors; ``tests/elimination/test_ring.py`` checks it builds the identical expression.
+    """
+    terms = [(m, c) for m, c in terms if c]
+    if not terms:
+        return sp.Integer(0)
+    factors: dict[tuple[int, int], tuple] = {}
+
+    def factor(i, e):
+        f = factors.get((i, e))
+        if f is None:
+            obj = symbols[i] if e == 1 else sp.Pow(symbols[i], e)
+            f = factors[(i, e)] = (_sort_key(obj), obj)
+        return f
+
+    mul_key = _class_key(sp.Mul)
+    out, number = [], None
+    for m, c in terms:
+        fs = sorted((factor(i, e) for i, e in enumerate(m) if e), key=lambda f: f[0])
+        coeff = sp.Integer(c)
+        if not fs:
+            number = coeff
+            continue
+        if c == 1 and len(fs) == 1:
+            key, obj = fs[0]
+        else:
+            args = ([coeff] if c != 1 else []) + [f[1] for f in fs]
+            keys = ([_sort_key(coeff)] if c != 1 else []) + [f[0] for f in fs]
+            obj = sp.Mul._from_args(args, is_commutative=True)
+            key = (mul_key, len(args), tuple(keys))
+        out.append((key, obj))
+    out.sort(key=lambda t: t[0])
+    args = ([number] if number is not None else []) + [obj for _k, obj in out]
+    if len(args) == 1:
+        return args[0]
+    return sp.Add._from_args(args, is_commutative=True)
 
 
 def primitive(poly: flint.fmpz_mpoly) -> flint.fmpz_mpoly:

@@ -29,3 +29,28 @@ def test_jet_ring_is_a_ring():
     assert ring.index[jet("y", 2)] == ring.jet_index("y", 2) == 5
     assert sp.expand(ring.to_sympy(f) - 3 * e) == 0
     assert Ring(ring.symbols).from_sympy(e).to_dict() == f.to_dict()
+
+
+# -- to_sympy without sympy's flattening builds the identical expression ---------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def _slow(symbols, terms):
+    return sp.Add(*[sp.Mul(sp.Integer(c), *[s ** e for s, e in zip(symbols, m) if e]) for m, c in terms])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.tuples(*[st.integers(0, 3)] * 5),
+                          st.sampled_from([1, -1, 2, -3, 7, 10**30, -(10**25)])), max_size=25))
+def test_to_sympy_terms_is_sympys_own_expression(raw):
+    from rpinn.elimination.jets import constant, jet
+    from rpinn.elimination.ring import to_sympy_terms
+    symbols = [jet("y", 2), jet("y", 0), jet("u", 1), constant("k"), constant("a2")]
+    terms = dict(raw)  # one coefficient per monomial, as in a polynomial
+    fast = to_sympy_terms(symbols, list(terms.items()))
+    slow = _slow(symbols, list(terms.items()))
+    assert fast == slow
+    assert fast.args == slow.args and hash(fast) == hash(slow)
+    assert sp.srepr(fast) == sp.srepr(slow)
