@@ -6,10 +6,10 @@ Usage::
     .venv/bin/python bench/hard_msos.py --models hiv --msos MSO3 --cap 20
     .venv/bin/python bench/hard_msos.py --integer             # parameters replaced by integers
     .venv/bin/python bench/hard_msos.py --models siwr pharm hiv crn --sizes     # relation sizes, modular engine
-    .venv/bin/python bench/hard_msos.py --models siwr --methods interpolation/modular --cap 60
+    .venv/bin/python bench/hard_msos.py --models siwr --methods interpolation/modular --cap 600 --max-terms 300000
 
 Each run is a forked child killed at ``--cap`` seconds (the method's own time
-budget is the same cap; the term budget is the default 50 000). Columns: wall
+budget is the same cap; the term budget is --max-terms, default 50 000). Columns: wall
 seconds, CPU seconds of the child and of the processes it waited for (FLINT
 calls that run under the clock in a child of their own), the status and the
 number of terms of each relation. ``--integer`` replaces every parameter by
@@ -75,7 +75,8 @@ def _child(conn, fn):
     c0, t0 = _cpu(), time.perf_counter()
     try:
         rels = fn()
-        conn.send(("ok", time.perf_counter() - t0, _cpu() - c0, [len(sp.Add.make_args(sp.expand(r))) for r in rels]))
+        # the relations are expanded (canonical): no sp.expand, which takes a minute on 2·10^5 terms
+        conn.send(("ok", time.perf_counter() - t0, _cpu() - c0, [len(sp.Add.make_args(r)) for r in rels]))
     except Exception as exc:  # noqa: BLE001 - reported in the table
         text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         kind = "budget" if type(exc).__name__ == "BudgetExceededError" else "error"
@@ -107,6 +108,9 @@ def main(argv=None):
     ap.add_argument("--methods", nargs="*", default=list(METHODS) + ["DA"])
     ap.add_argument("--cap", type=float, default=20.0, help="seconds per run (the methods' time budget)")
     ap.add_argument("--integer", action="store_true", help="parameters replaced by integers")
+    ap.add_argument("--max-terms", type=int, default=Budget().max_terms, help="term budget of every run")
+    ap.add_argument("--max-points", type=int, default=20000,
+                    help="engine calls of interpolation/modular (Interpolation(max_points=...))")
     ap.add_argument("--sizes", action="store_true", help="only the relation's size at one specialised point "
                     "(modular engine)")
     args = ap.parse_args(argv)
@@ -129,10 +133,11 @@ def main(argv=None):
                     fn = (lambda eqs=tuple(mso.equations):
                           da_oracle.io_equations(model, equations=list(eqs), timeout=int(args.cap)))
                 elif method == "interpolation/modular":
-                    fn = lambda: REGISTRY["interpolation"](engine="modular").eliminate(problem,
-                                                                                      Budget(seconds=args.cap))
+                    fn = lambda: REGISTRY["interpolation"](engine="modular", max_points=args.max_points).eliminate(
+                        problem, Budget(seconds=args.cap, max_terms=args.max_terms))
                 else:
-                    fn = lambda m=method: REGISTRY[m]().eliminate(problem, Budget(seconds=args.cap))
+                    fn = lambda m=method: REGISTRY[m]().eliminate(problem, Budget(seconds=args.cap,
+                                                                                  max_terms=args.max_terms))
                 status, wall, cpu, out = timed(fn, args.cap)
                 shown = f"ok {out} terms" if status == "ok" else f"{status}: {out[:90]}"
                 print(f"{name:<8} {mso.name:<5} {method:<10} {wall:7.2f} {cpu:7.2f}  {shown}", flush=True)

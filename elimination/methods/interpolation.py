@@ -360,7 +360,7 @@ class Interpolation(EliminationMethod):
                 if self.engine == MODULAR:
                     z.lines()
                     try:
-                        per_prime.append(ben_or_tiwari(z, len(oracle.support)))
+                        per_prime.append(ben_or_tiwari(z, len(oracle.support), getattr(oracle, "workers", 1)))
                     finally:
                         self.progress = getattr(z, "progress", "")
                 else:

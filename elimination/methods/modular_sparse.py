@@ -47,11 +47,29 @@ MAX_TABLE = 5_000_000
 MARGIN = 4
 
 
-def ben_or_tiwari(z, size: int):
+def _map(fn, items: list, workers: int, clock, stage: str) -> list:
+    """``[fn(x) for x in items]``, split over ``workers`` forked processes when there are enough items
+    (``fn``'s results must pickle)."""
+    if workers < 2 or len(items) < 4 * workers:
+        return [fn(x) for x in items]
+    from ..runner import Killed, run_parallel
+    chunks = [items[k::workers] for k in range(workers)]
+    try:
+        parts = run_parallel([lambda c=c: [fn(x) for x in c] for c in chunks], clock.remaining(), where=clock.what)
+    except Killed:
+        raise clock.exceeded(stage) from None
+    out: list = [None] * len(items)
+    for k, part in enumerate(parts):
+        out[k::workers] = part
+    return out
+
+
+def ben_or_tiwari(z, size: int, workers: int = 1):
     """``out[m][exponents] = coefficient`` (mod p) of every normalised coefficient, as ``_Zippel.run``.
 
     ``z`` is a :class:`~.interpolation._Zippel` whose :meth:`lines` has run (degree bounds ``z.d``,
-    normalisation ``z.normalised``); the points are its oracle's calls.
+    normalisation ``z.normalised``); the points are its oracle's calls. The minimal polynomials at the
+    checkpoints and the monomials at the end are computed in ``workers`` processes (when large).
     """
     p, n = z.p, z.n
     K = [1]
@@ -93,13 +111,19 @@ def ben_or_tiwari(z, size: int):
             continue
         check_at = max(check_at + 1, int(check_at * 1.25))
         low = 0  # the most terms an unfinished coefficient has at least
+        todo = []
         for m in range(size):
             if m in done:
                 continue
             if not any(seqs[m]):
                 done[m] = None
                 continue
-            lam = ctx.minpoly(seqs[m])
+            todo.append(m)
+        par = workers if len(todo) * i >= 200_000 else 1
+        lams = _map(lambda m: [int(c) for c in ctx.minpoly(seqs[m]).coeffs()], todo, par, z.clock,
+                    "sparse interpolation (Berlekamp–Massey)")
+        for m, coeffs in zip(todo, lams):
+            lam = ctx(coeffs)
             if 2 * lam.degree() + MARGIN <= len(seqs[m]):
                 done[m] = lam
             else:
@@ -111,16 +135,11 @@ def ben_or_tiwari(z, size: int):
     z.clock.check("sparse interpolation (the monomials)")
     chirp = _Chirp(omega, B, max((lam.degree() for lam in done.values() if lam is not None), default=0), ctx) \
         if B <= CHIRP_LIMIT else None
-    out = []
-    for m in range(size):
+    def monomials(m):
         lam = done[m]
-        if lam is None:
-            out.append({})
-            continue
-        if m % 64 == 0:
-            z.clock.check("sparse interpolation (the monomials)")
-        out.append(_terms(lam, seqs[m], table, K, z, p, chirp))
-    return out
+        return {} if lam is None else _terms(lam, seqs[m], table, K, z, p, chirp)
+
+    return _map(monomials, list(range(size)), workers, z.clock, "sparse interpolation (the monomials)")
 
 
 #: largest Kronecker bound at which the roots are found by one chirp transform (else FLINT's root finding)
