@@ -41,6 +41,7 @@ References
 from __future__ import annotations
 
 import random
+import time
 from dataclasses import dataclass
 
 import flint
@@ -526,15 +527,42 @@ class LieProjection:
         cheapest is eliminated on trial; the one that leaves the fewest terms is kept."""
         est = {i: self._estimate(alive, i) for i in todo}
         low = min(est.values())
-        best = None
+        best, fastest = None, None
         for i in sorted(todo, key=lambda i: (est[i], i)):
             if est[i] > 10 * max(low, 1):
                 continue
-            after = self._step(alive, i, names, pts)
+            # the first (cheapest) trial may use the whole budget; a later one is stopped when it takes
+            # TRIAL_FACTOR times the fastest so far (a state whose resultant explodes: HIV MSO2, v before x)
+            cap = None if fastest is None else max(TRIAL_FLOOR, TRIAL_FACTOR * fastest)
+            t0 = time.perf_counter()
+            after = self._trial(alive, i, names, pts, cap)
+            if after is None:
+                continue
+            took = time.perf_counter() - t0
+            fastest = took if fastest is None else min(fastest, took)
             key = (sum(len(q) for q in after), est[i], i)
             if best is None or key < best[0]:
                 best = (key, i, after)
         return best[1], best[2]
+
+    def _trial(self, alive, i, names, pts, cap):
+        """:meth:`_step` on trial, in a child process stopped after ``cap`` seconds (None: in this process,
+        under the budget); None when it was stopped."""
+        from ..runner import Killed, forking, run_killable
+        if cap is None or not forking():
+            return self._step(alive, i, names, pts)
+        ctx = alive[0].context()
+
+        def job():
+            return [[(tuple(int(e) for e in m), int(c)) for m, c in zip(q.monoms(), q.coeffs())]
+                    for q in self._step(alive, i, names, pts)]
+
+        try:
+            out = run_killable(job, min(cap, max(self.clock.remaining(), 0.0)), where=self.clock.what)
+        except Killed:
+            self.clock.check("the modular elimination (choosing the order of the states)")
+            return None
+        return [ctx.from_dict(dict(terms)) for terms in out]
 
     def _prune(self, r, pts):
         """The product of the irreducible factors of ``r`` that vanish at both points (module docstring)."""
@@ -552,6 +580,8 @@ class LieProjection:
         return out
 
 
+#: a trial elimination after the first is stopped after this many times the fastest one (at least the floor, s)
+TRIAL_FACTOR, TRIAL_FLOOR = 20.0, 0.5
 #: the prime of the structure point (the state order, the plan of the steps): 31 bits, for ``factor``
 STRUCTURE_PRIME = 2147483629
 #: the prime at which factors over Z are tested for vanishing on the model (random points)
