@@ -16,6 +16,10 @@ from rpinn.elimination.methods import REGISTRY, Budget
                    "budget; every ARR says which method gave it. A method name runs that method alone; "
                    "interpolation (per MSO) runs derivation at specialised parameter points and interpolates "
                    "the coefficients.")
+@click.option("--engine", type=click.Choice(["derivation", "groebner", "ritt", "modular"]), default=None,
+              help="Engine of --method interpolation at each specialised parameter point (default derivation). "
+                   "modular: explicit ODEs with one output, modulo primes, Ben-Or-Tiwari interpolation, in "
+                   "parallel on the cores (docs/algorithms.md); large io-equations need a raised --max-terms.")
 @click.option("--mso", "msos", multiple=True, metavar="NAME",
               help="Only this MSO (repeatable); names as in `rpinn structure`.")
 @click.option("--whole-model", is_flag=True, help="Input-output equations of the whole model (no MSO split).")
@@ -34,7 +38,8 @@ from rpinn.elimination.methods import REGISTRY, Budget
               help="Highest prolongation (differentiation) order of any equation.")
 @click.option("--check", is_flag=True, help="Verify every ARR numerically on random model trajectories.")
 @no_cache_option
-def derive(system, method, msos, whole_model, fmt, output, budget_seconds, max_terms, max_order, check, no_cache):
+def derive(system, method, engine, msos, whole_model, fmt, output, budget_seconds, max_terms, max_order, check,
+           no_cache):
     """Derive ARRs of SYSTEM by eliminating its unmeasured variables.
 
     Each MSO is eliminated on its own, with the whole budget. When some MSOs
@@ -50,6 +55,14 @@ def derive(system, method, msos, whole_model, fmt, output, budget_seconds, max_t
     from rpinn.cli.options import derived, load_system, write_output
     from rpinn.elimination.arr import render
 
+    if engine is not None:
+        if method != "interpolation":
+            raise click.UsageError(f"--engine {engine} is an option of --method interpolation (got --method {method}); "
+                                   f"add --method interpolation, or drop --engine")
+        from rpinn.elimination.methods import Interpolation
+        # the modular engine is bounded by the time budget (its points cost milliseconds): no point cap
+        method = Interpolation(engine=engine, max_points=1_000_000) if engine == "modular" else \
+            Interpolation(engine=engine)
     model = load_system(system)
     bundle = derived(model, method, no_cache=no_cache, mso=list(msos) or None, whole_model=whole_model,
                      budget=Budget(seconds=budget_seconds, max_terms=max_terms, max_order=max_order), check=check)

@@ -132,3 +132,22 @@ def test_auto_is_the_default_and_each_arr_names_its_method():
 def test_help_lists_auto():
     r = run("--help")
     assert "[auto|derivation|groebner|interpolation|ritt]" in r.output and "default: auto" in r.output
+
+
+def test_interpolation_with_the_modular_engine_gives_derivations_arr(tmp_path):
+    out = tmp_path / "m.json"
+    r = run("rosenzweig_macarthur", "--method", "interpolation", "--engine", "modular", "--no-cache",
+            "--format", "json", "-o", str(out))
+    assert r.exit_code == 0, r.output
+    got = ArrBundle.from_json(out.read_text())
+    assert got.provenance["options"]["engine"] == "modular"
+    ref = tmp_path / "d.json"
+    assert run("rosenzweig_macarthur", "--method", "derivation", "--no-cache", "--format", "json",
+               "-o", str(ref)).exit_code == 0
+    assert [a.expr for a in got.arrs] == [a.expr for a in ArrBundle.from_json(ref.read_text()).arrs]
+
+
+def test_engine_without_interpolation_is_a_usage_error():
+    r = CliRunner().invoke(cli, ["derive", "two_compartment", "--engine", "modular"])
+    assert r.exit_code == 2
+    assert "--engine modular is an option of --method interpolation" in r.output
