@@ -51,6 +51,19 @@ def forking() -> bool:
     return hasattr(os, "fork") and os.environ.get("RPINN_NO_FORK", "") in ("", "0")
 
 
+def _die_with_parent(parent: int) -> None:
+    """In a forked child: be killed when the parent dies (Linux ``PR_SET_PDEATHSIG``), so that a method
+    killed at its deadline does not leave its workers running; elsewhere a no-op."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        return
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
 def cores() -> int:
     """The CPU cores this process may run on."""
     try:
@@ -101,10 +114,12 @@ def run_killable(fn: Callable[[], T], seconds: float, *, where: str) -> T:
             raise _decode(_encode(exc), where) from None
     start = time.perf_counter()
     read, write = os.pipe()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:  # the child: compute, send, leave without running the parent's exit handlers
         code = 0
         try:
+            _die_with_parent(parent)
             os.close(read)
             try:
                 payload = ("ok", fn())
@@ -165,12 +180,14 @@ def run_parallel(fns: list[Callable[[], T]], seconds: float, *, where: str) -> l
         return out
     start = time.perf_counter()
     kids: dict[int, tuple[int, int]] = {}  # read fd -> (index, pid)
+    parent = os.getpid()
     for k, fn in enumerate(fns):
         read, write = os.pipe()
         pid = os.fork()
         if pid == 0:
             code = 0
             try:
+                _die_with_parent(parent)
                 os.close(read)
                 for other in kids:
                     os.close(other)

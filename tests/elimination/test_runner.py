@@ -100,3 +100,25 @@ def test_parallel_children_are_killed_at_the_deadline_and_errors_come_back():
 
     with pytest.raises(StructuralError, match="no plan"):
         run_parallel([lambda: 1, structural], 10, where="t")
+
+
+def test_workers_die_with_a_killed_parent(tmp_path):
+    """A method child killed at its deadline takes its parallel workers with it (no orphans left running)."""
+    from rpinn.elimination.runner import forking, run_parallel
+    if not forking() or not os.path.exists("/proc"):
+        pytest.skip("needs fork and /proc")
+    pids = tmp_path / "pids"
+
+    def worker():
+        with open(pids, "a") as f:
+            f.write(f"{os.getpid()}\n")
+        time.sleep(30)
+
+    with pytest.raises(Killed):
+        run_killable(lambda: run_parallel([worker, worker], 60, where="w"), 1.0, where="t")
+    time.sleep(0.5)
+    alive = [int(p) for p in pids.read_text().split()]
+    assert len(alive) == 2
+    for p in alive:
+        assert not os.path.exists(f"/proc/{p}") or open(f"/proc/{p}/stat").read().split()[2] == "Z", \
+            f"worker {p} still running"
