@@ -22,6 +22,7 @@ from .methods.base import DEFAULT_METHOD, DEFAULT_WHOLE_MODEL, method_named
 from .methods.portfolio import Portfolio, shares
 from .methods.system import relation_size
 from .model import Model
+from .ring import pack, unpack
 from .runner import Killed, run_killable
 
 __all__ = ["derive", "DEFAULT_METHOD", "DEFAULT_WHOLE_MODEL"]
@@ -185,7 +186,9 @@ def _attempt(method: EliminationMethod, problem: EliminationProblem, budget: Bud
     where = f"{method.name} on {problem.name}"
     allowed = min(budget.seconds, max(deadline - time.perf_counter(), 0.0)) + GRACE
     try:
-        rels = run_killable(lambda: method.eliminate(problem, budget), allowed, where=where)
+        # packed in the child: a large sympy sum pickles back slowly (its constructors run again)
+        rels = [unpack(r) for r in run_killable(lambda: [pack(r) for r in method.eliminate(problem, budget)],
+                                                allowed, where=where)]
     except Killed:
         raise budget_exceeded("seconds", budget.seconds, where=where,
                               detail=" (the computation was stopped at the deadline)") from None

@@ -30,7 +30,7 @@ import sympy as sp
 
 from .jets import constant, jet, split
 
-__all__ = ["Ring", "JetRing", "JetVar", "OrderOverflow", "primitive", "free_of", "to_sympy_terms"]
+__all__ = ["Ring", "JetRing", "JetVar", "OrderOverflow", "primitive", "free_of", "to_sympy_terms", "pack", "unpack"]
 
 
 class Ring:
@@ -189,6 +189,38 @@ def to_sympy_terms(symbols, terms) -> sp.Expr:
     if len(args) == 1:
         return args[0]
     return sp.Add._from_args(args, is_commutative=True)
+
+
+def pack(expr: sp.Expr):
+    """A compact, fast-to-pickle form of an expanded polynomial with integer coefficients (what the
+    elimination methods return); :func:`unpack` rebuilds the identical expression with
+    :func:`to_sympy_terms`. Unpickling a sympy sum re-runs its constructors: 30 s on 2·10^5 terms,
+    against a few seconds this way. Anything else is passed through as it is."""
+    syms = sorted(expr.free_symbols, key=lambda s: s.name)
+    idx = {s: i for i, s in enumerate(syms)}
+    terms = []
+    for term in sp.Add.make_args(expr):
+        c, m = 1, [0] * len(syms)
+        for f in sp.Mul.make_args(term):
+            if f.is_Integer:
+                c *= int(f)
+            elif f.is_Symbol and f in idx:
+                m[idx[f]] += 1
+            elif f.is_Pow and f.base in idx and f.exp.is_Integer and f.exp > 0:
+                m[idx[f.base]] += int(f.exp)
+            else:
+                return ("expr", expr)
+        terms.append((tuple(m), c))
+    out = ("terms", tuple(syms), terms)
+    return out if unpack(out) == expr or len(terms) > 2000 else ("expr", expr)
+
+
+def unpack(packed) -> sp.Expr:
+    """The expression :func:`pack` packed."""
+    if packed[0] == "expr":
+        return packed[1]
+    _tag, syms, terms = packed
+    return to_sympy_terms(list(syms), terms)
 
 
 def primitive(poly: flint.fmpz_mpoly) -> flint.fmpz_mpoly:

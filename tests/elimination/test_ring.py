@@ -54,3 +54,21 @@ def test_to_sympy_terms_is_sympys_own_expression(raw):
     assert fast == slow
     assert fast.args == slow.args and hash(fast) == hash(slow)
     assert sp.srepr(fast) == sp.srepr(slow)
+
+
+def test_pack_and_unpack_give_the_same_relation_back():
+    """The form in which a method child sends its relations to the parent (derive._attempt)."""
+    import pickle
+
+    from rpinn.elimination.derive import derive
+    from rpinn.elimination.jets import constant, jet
+    from rpinn.elimination.ring import pack, unpack
+    from rpinn.elimination.bridge import to_sympy
+    from rpinn.systems import load
+    rel = to_sympy(derive(load("two_compartment"), "derivation").arrs[0].expr)
+    packed = pack(rel)
+    assert packed[0] == "terms"
+    back = unpack(pickle.loads(pickle.dumps(packed)))
+    assert back == rel and sp.srepr(back) == sp.srepr(rel)
+    odd = jet("y", 1) / 2 + constant("k") * jet("y", 0)  # a rational coefficient: passed through as it is
+    assert pack(odd)[0] == "expr" and unpack(pack(odd)) == odd
