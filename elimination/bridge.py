@@ -89,21 +89,45 @@ def fast_node(expr: sp.Expr, model: Model) -> A.Node:
     if not syms:
         return to_node(expr, model)
     idx = {s: i for i, s in enumerate(syms)}
-    terms: dict[tuple[int, ...], sp.Rational] = {}
+    factor: dict[sp.Expr, tuple[int, int]] = {}  # f -> (variable, exponent), once per distinct factor
+    terms: dict[tuple[int, ...], Fraction] = {}
     for term in sp.Add.make_args(expr):
         c, rest = term.as_coeff_Mul()
         monom = [0] * len(syms)
         for f in sp.Mul.make_args(rest):
             if f == 1:
                 continue
-            b, e = f.as_base_exp()
-            if b not in idx or not e.is_Integer or e < 1:
-                return to_node(expr, model)  # not an expanded polynomial: the general path
-            monom[idx[b]] += int(e)
+            got = factor.get(f)
+            if got is None:
+                b, e = f.as_base_exp()
+                if b not in idx or not e.is_Integer or int(e) < 1:
+                    return to_node(expr, model)  # not an expanded polynomial: the general path
+                got = factor[f] = (idx[b], int(e))
+            monom[got[0]] += got[1]
         key = tuple(monom)
-        terms[key] = terms.get(key, 0) + sp.Rational(c)
+        value = Fraction(int(c)) if c.is_Integer else Fraction(int(c.p), int(c.q))
+        terms[key] = terms.get(key, 0) + value
     leaves = [leaf(s, model) for s in syms]
-    out = [_product(terms[m], m, leaves) for m in sorted(terms, reverse=True) if terms[m] != 0]
+    # the power nodes are shared between terms, as the leaves are (the AST is never changed in place)
+    powers: dict[tuple[int, int], tuple[bool, A.Node]] = {}
+
+    def power(i, e):
+        got = powers.get((i, e))
+        if got is None:
+            n = A.pow_(leaves[i], e)
+            got = powers[(i, e)] = (_is_coefficient(n), n)
+        return got
+
+    out = []
+    for m in sorted(terms, reverse=True):
+        c = terms[m]
+        if c == 0:
+            continue
+        fs = [power(i, e) for i, e in enumerate(m) if e]
+        factors = [n for coef, n in fs if coef] + [n for coef, n in fs if not coef]
+        if c != 1 or not factors:
+            factors.insert(0, {"num": str(c.numerator)} if c.denominator == 1 else A.num(c))
+        out.append(A.mul(*factors))
     return A.add(*out) if out else A.num(0)
 
 
