@@ -89,7 +89,7 @@ def coefficient_polys(node: A.Node, ring, params: list[str], constants: dict[str
              for c, v in constants.items()}
     poly = A.fold(node, num=lambda f: work(QQ(f.numerator, f.denominator)),
                   sig=lambda s, d: gens[jidx[(s, d)]], par=lambda p: gens[pidx[p]],
-                  const=lambda c: work(value[c]), add=lambda a: sum(a[1:], a[0]),
+                  const=lambda c: work(value[c]), add=lambda a: _sum(work, a),
                   mul=lambda a: _prod(a), pow=lambda b, n: b ** n)
     np_ = len(params)
     by_monom: dict[tuple, dict] = {}
@@ -100,6 +100,21 @@ def coefficient_polys(node: A.Node, ring, params: list[str], constants: dict[str
         text = "*".join(_jet_text(*jets[k], e) for k, e in enumerate(jm) if e) or "1"
         out[text] = ring.from_dict(by_monom[jm]) if np_ else ring(by_monom[jm][()])
     return out
+
+
+def _sum(ring, polys):
+    """The sum of ring elements in one pass (``sum()`` copies the partial sum at every term: quadratic,
+    ten minutes on a relation of 2·10^5 terms)."""
+    acc: dict = {}
+    zero = ring.domain.zero
+    for p in polys:
+        for m, c in p.items():
+            v = acc.get(m, zero) + c
+            if v:
+                acc[m] = v
+            else:
+                acc.pop(m, None)
+    return ring.from_dict(acc) if acc else ring.zero
 
 
 def set_of_jets(node: A.Node) -> set:

@@ -365,8 +365,14 @@ def attach(model, bundle: A.ArrBundle, *, budget_seconds: float = 5.0) -> dict[s
     key = json.dumps([list(model.parameters), bundle.constants, [(a.name, a.mso, a.expr) for a in bundle.arrs]],
                      sort_keys=True)
     if key not in _CACHE:
-        try:
-            _CACHE[key] = assess(model, bundle, whole_model=False, budget_seconds=budget_seconds).to_dict()
+        from .runner import Killed, run_killable
+        try:  # in a child killed at the budget: a single long step cannot poll (it ran 10 min on SIWR)
+            _CACHE[key] = run_killable(lambda: assess(model, bundle, whole_model=False,
+                                                      budget_seconds=budget_seconds).to_dict(),
+                                       budget_seconds + 1.0, where="identifiability")
+        except Killed:
+            _CACHE[key] = {"error": f"IdentifiabilityBudget: identifiability: identifiability exceeded "
+                                    f"{budget_seconds:g} s (stopped) — raise budget_seconds"}
         except Exception as exc:  # noqa: BLE001 - identifiability never fails a derivation
             _CACHE[key] = {"error": f"{type(exc).__name__}: {exc}"}
         if len(_CACHE) > 256:

@@ -102,3 +102,24 @@ def test_cli_text_and_json():
     out = CliRunner().invoke(cli, ["identifiability", "llw1987", "--format", "json"])
     assert out.exit_code == 0, out.output
     assert json.loads(out.output)["parameters"]["p2"]["status"] == "non"
+
+
+def test_attach_holds_its_budget_even_in_one_long_step(monkeypatch):
+    """The bundle's identifiability section is computed in a child stopped at its budget: one step that
+    cannot poll (summing the coefficients of SIWR's 209 349-term io-equation took ten minutes on a
+    5 s budget) no longer holds up the derivation."""
+    import time
+
+    from rpinn.elimination import identifiability as ident
+    from rpinn.elimination.derive import derive
+    from rpinn.elimination.runner import forking
+    from rpinn.systems import load
+    if not forking():
+        pytest.skip("no fork here")
+    bundle = derive(load("two_compartment"), "derivation")
+    monkeypatch.setattr(ident, "assess", lambda *a, **k: time.sleep(30))
+    ident._CACHE.clear()
+    t = time.perf_counter()
+    got = ident.attach(load("two_compartment"), bundle, budget_seconds=0.5)
+    assert time.perf_counter() - t < 3
+    assert "exceeded 0.5 s (stopped)" in got["error"]
