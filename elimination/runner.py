@@ -113,6 +113,12 @@ def run_killable(fn: Callable[[], T], seconds: float, *, where: str) -> T:
         except Exception as exc:  # noqa: BLE001 - the same message as from a child
             raise _decode(_encode(exc), where) from None
     start = time.perf_counter()
+    return _collect([_fork(fn)], seconds, start, where, "the elimination process")[0]
+
+
+def _fork(fn: Callable[[], T], close=()) -> tuple[int, int]:
+    """``(pid, read end of its pipe)`` of a forked child that runs ``fn`` and sends back its pickled
+    result or error; it leaves through ``os._exit`` and dies with this process."""
     read, write = os.pipe()
     parent = os.getpid()
     pid = os.fork()
@@ -121,6 +127,8 @@ def run_killable(fn: Callable[[], T], seconds: float, *, where: str) -> T:
         try:
             _die_with_parent(parent)
             os.close(read)
+            for fd in close:
+                os.close(fd)
             try:
                 payload = ("ok", fn())
             except BaseException as exc:  # noqa: BLE001 - everything goes back to the parent
@@ -138,82 +146,20 @@ def run_killable(fn: Callable[[], T], seconds: float, *, where: str) -> T:
         finally:
             os._exit(code)
     os.close(write)
-    chunks: list[bytes] = []
-    try:
-        while True:
-            left = seconds - (time.perf_counter() - start)
-            if left <= 0:
-                raise Killed(time.perf_counter() - start)
-            ready, _w, _x = select.select([read], [], [], min(left, 3600.0))  # select refuses huge timeouts
-            if ready:
-                chunk = os.read(read, 1 << 20)
-                if not chunk:
-                    break
-                chunks.append(chunk)
-    finally:
-        os.close(read)
-        try:
-            os.kill(pid, signal.SIGKILL)
-        except ProcessLookupError:  # pragma: no cover - already gone
-            pass
-        os.waitpid(pid, 0)
-    if not chunks:
-        raise EliminationError("the elimination process died without an answer (out of memory?)", where=where,
-                               fix="lower --max-terms, or try another --method")
-    status, value = pickle.loads(b"".join(chunks))
-    if status == "ok":
-        return value
-    raise _decode(value, where)
+    return pid, read
 
 
-def run_parallel(fns: list[Callable[[], T]], seconds: float, *, where: str) -> list[T]:
-    """Every ``fns[k]()`` in its own forked child at the same time; their results, in order.
-
-    The children are killed when the ``seconds`` run out (:class:`Killed`) or when one of them fails
-    (its error is raised here, as in :func:`run_killable`). Without ``fork`` they run one after another
-    in this process.
-    """
-    if not forking() or len(fns) < 2:
-        out = []
-        for fn in fns:
-            out.append(run_killable(fn, seconds, where=where) if forking() else fn())
-        return out
-    start = time.perf_counter()
-    kids: dict[int, tuple[int, int]] = {}  # read fd -> (index, pid)
-    parent = os.getpid()
-    for k, fn in enumerate(fns):
-        read, write = os.pipe()
-        pid = os.fork()
-        if pid == 0:
-            code = 0
-            try:
-                _die_with_parent(parent)
-                os.close(read)
-                for other in kids:
-                    os.close(other)
-                try:
-                    payload = ("ok", fn())
-                except BaseException as exc:  # noqa: BLE001 - everything goes back to the parent
-                    payload = ("error", _encode(exc))
-                data = pickle.dumps(payload, protocol=pickle.HIGHEST_PROTOCOL)
-                view = memoryview(data)
-                while view:
-                    view = view[os.write(write, view):]
-                os.close(write)
-            except BaseException:  # noqa: BLE001 - nothing may escape the child
-                code = 1
-            finally:
-                os._exit(code)
-        os.close(write)
-        kids[read] = (k, pid)
-    chunks: dict[int, list[bytes]] = {fd: [] for fd in kids}
-    open_fds = set(kids)
+def _collect(kids: list[tuple[int, int]], seconds: float, start: float, where: str, who: str) -> list:
+    """The results of the children ``kids`` (from :func:`_fork`), in order; all of them are killed when
+    ``seconds`` since ``start`` have passed (:class:`Killed`), and reaped in any case."""
+    chunks: dict[int, list[bytes]] = {fd: [] for _pid, fd in kids}
+    open_fds = set(chunks)
     try:
         while open_fds:
             left = seconds - (time.perf_counter() - start)
             if left <= 0:
                 raise Killed(time.perf_counter() - start)
-            ready, _w, _x = select.select(sorted(open_fds), [], [], min(left, 3600.0))
+            ready, _w, _x = select.select(sorted(open_fds), [], [], min(left, 3600.0))  # no huge timeouts
             for fd in ready:
                 chunk = os.read(fd, 1 << 20)
                 if chunk:
@@ -221,20 +167,36 @@ def run_parallel(fns: list[Callable[[], T]], seconds: float, *, where: str) -> l
                 else:
                     open_fds.discard(fd)
     finally:
-        for fd, (_k, pid) in kids.items():
+        for pid, fd in kids:
             os.close(fd)
             try:
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:  # pragma: no cover - already gone
                 pass
             os.waitpid(pid, 0)
-    out: list = [None] * len(fns)
-    for fd, (k, _pid) in kids.items():
+    out = []
+    for _pid, fd in kids:
         if not chunks[fd]:
-            raise EliminationError("a worker process died without an answer (out of memory?)", where=where,
+            raise EliminationError(f"{who} died without an answer (out of memory?)", where=where,
                                    fix="lower --max-terms, or try another --method")
         status, value = pickle.loads(b"".join(chunks[fd]))
         if status != "ok":
             raise _decode(value, where)
-        out[k] = value
+        out.append(value)
     return out
+
+
+def run_parallel(fns: list[Callable[[], T]], seconds: float, *, where: str) -> list[T]:
+    """Every ``fns[k]()`` in its own forked child at the same time; their results, in order.
+
+    The children are killed when the ``seconds`` run out (:class:`Killed`); an error of one of them
+    is raised here, as in :func:`run_killable`, once all have ended. Without ``fork`` they run one
+    after another in this process.
+    """
+    if not forking() or len(fns) < 2:
+        return [run_killable(fn, seconds, where=where) if forking() else fn() for fn in fns]
+    start = time.perf_counter()
+    kids: list[tuple[int, int]] = []
+    for fn in fns:
+        kids.append(_fork(fn, close=[fd for _pid, fd in kids]))
+    return _collect(kids, seconds, start, where, "a worker process")

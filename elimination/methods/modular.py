@@ -307,7 +307,8 @@ class LieProjection:
             self.clock.check("the modular elimination (symbolic prefix)")
             if self._estimate(alive, i) > PREFIX_COST:
                 break
-            after = self._step_z(alive, i, pts)
+            after = self._step(alive, i, self.names, lambda r: self._prune_z(r, pts),
+                               "the modular elimination (symbolic prefix)")
             if after is None:
                 break
             alive, done = after, done + 1
@@ -325,29 +326,7 @@ class LieProjection:
             return None
         _c, facs = r.factor()
         keep = [f for f, _e in facs if not f.is_constant() and self._vanish_mod(f, pts)]
-        if not keep:
-            return None
-        out = keep[0]
-        for f in keep[1:]:
-            out *= f
-        return out
-
-    def _step_z(self, alive, i, pts):
-        occ = [q for q in alive if int(q.degrees()[i]) > 0]
-        if not occ:
-            return alive
-        rest = [q for q in alive if int(q.degrees()[i]) == 0]
-        piv = min(occ, key=lambda q: (int(q.degrees()[i]), len(q)))
-        new = []
-        for q in occ:
-            if q is piv:
-                continue
-            self.clock.check("the modular elimination (symbolic prefix)")
-            r = self._prune_z(q.resultant(piv, self.names[i]), pts)
-            if r is None:
-                return None
-            new.append(r)
-        return rest + new
+        return _product(keep) if keep else None
 
     def _reduce_z(self, alive, i, pts):
         """Replace the polynomials of state ``i`` by primitive pseudo-remainders by the pivot (the lowest degree
@@ -444,10 +423,7 @@ class LieProjection:
                     raise EliminationError("no factor of a resultant vanishes on the model (modular elimination)",
                                            where=self.clock.what, fix="use Interpolation(engine='derivation')")
                 prunes.append(_Prune.of(kept, dropped, snames))
-                out = kept[0]
-                for f in kept[1:]:
-                    out *= f
-                new.append(out)
+                new.append(_product(kept))
             steps.append((i, piv, tuple(occ), prunes))
             cur = [cur[k] for k in rest] + new
         if len([q for q in cur if not q.is_zero()]) != 1:
@@ -498,8 +474,9 @@ class LieProjection:
             out[tuple(ym) + tuple(m[nl: nl + nu + nc])] = int(c) * pow(self.gl, sum(ym), p) % p
         return out
 
-    def _step(self, alive, i, names, pts):
-        """Eliminate state ``i``: resultants with the pivot of lowest degree (then fewest terms), pruned."""
+    def _step(self, alive, i, names, prune, stage: str = "the modular elimination"):
+        """Eliminate state ``i``: resultants with the pivot of lowest degree (then fewest terms), each
+        cleared by ``prune`` (None from it: the step fails, None)."""
         occ = [q for q in alive if int(q.degrees()[i]) > 0]
         if not occ:
             return alive
@@ -508,8 +485,11 @@ class LieProjection:
         new = []
         for q in occ:
             if q is not piv:
-                self.clock.check("the modular elimination")
-                new.append(self._prune(q.resultant(piv, names[i]), pts))
+                self.clock.check(stage)
+                r = prune(q.resultant(piv, names[i]))
+                if r is None:
+                    return None
+                new.append(r)
         return rest + new
 
     @staticmethod
@@ -550,12 +530,12 @@ class LieProjection:
         under the budget); None when it was stopped."""
         from ..runner import Killed, forking, run_killable
         if cap is None or not forking():
-            return self._step(alive, i, names, pts)
+            return self._step(alive, i, names, lambda r: self._prune(r, pts))
         ctx = alive[0].context()
 
         def job():
             return [[(tuple(int(e) for e in m), int(c)) for m, c in zip(q.monoms(), q.coeffs())]
-                    for q in self._step(alive, i, names, pts)]
+                    for q in self._step(alive, i, names, lambda r: self._prune(r, pts))]
 
         try:
             out = run_killable(job, min(cap, max(self.clock.remaining(), 0.0)), where=self.clock.what)
@@ -574,10 +554,14 @@ class LieProjection:
         if not keep:
             raise EliminationError("no factor of a resultant vanishes on the model (modular elimination)",
                                    where=self.clock.what, fix="use Interpolation(engine='derivation')")
-        out = keep[0]
-        for f in keep[1:]:
-            out *= f
-        return out
+        return _product(keep)
+
+
+def _product(factors):
+    out = factors[0]
+    for f in factors[1:]:
+        out *= f
+    return out
 
 
 #: a trial elimination after the first is stopped after this many times the fastest one (at least the floor, s)
