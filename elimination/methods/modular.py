@@ -16,12 +16,26 @@ derivatives) are kept: a resultant of this kind carries extraneous factors
 (the leading coefficients, the denominator ``D``) that do not vanish there;
 without this pruning the next resultants are identically zero or huge.
 
-The order of the states is chosen once, at the first point: at each step
-every state whose step is within 10x of the cheapest by the cost estimate of
-:mod:`.derivation` (``Σ_q len(p)^deg_x q · len(q)^deg_x p``) is eliminated on
-trial and the one that leaves the fewest terms is kept; later points replay
-the same order. On SIWR a good order costs about 45 ms a point (``I, W, R,
-S``), a bad one 7 s (``I, S, W, R``: an intermediate of 79 000 terms).
+The elimination is planned once (:meth:`LieProjection.analyse`), then replayed at every point:
+
+1. **Order of the states**, at one point modulo a 31-bit prime: at each step every state whose
+   step is within 10x of the cheapest by the cost estimate of :mod:`.derivation`
+   (``Σ_q len(p)^deg_x q · len(q)^deg_x p``) is eliminated on trial and the one that leaves the
+   fewest terms is kept; a trial after the first runs in a forked child stopped at 20x the fastest
+   (a state whose resultant explodes). On SIWR a good order costs tens of ms a point (``I, W, R,
+   S``), a bad one 7 s (``I, S, W, R``: an intermediate of 79 000 terms).
+2. **Prefix over Z**: in that order the states are eliminated with symbolic parameters (the
+   factors over Z that vanish at two random points of the variety kept) while every polynomial
+   stays within ``PREFIX_TERMS`` and a step's estimate within ``PREFIX_COST``; the next state's
+   polynomials are then reduced by primitive pseudo-remainders by its pivot.
+3. **Steps at a point**: at the structure point every remaining resultant is factored once and its
+   pruning recorded (:class:`_Prune`): where every extraneous factor is free of some variables
+   that every wanted factor has, later points divide by a gcd instead of factoring, and then any
+   word-size prime will do (:meth:`LieProjection.factor_free`; 62-bit primes).
+
+On SIWR three states go over Z in about a second and a point costs about 16 ms (one resultant of
+degrees 3 and 2 in ``S``, a gcd), against 50 ms with every state and every factorisation at each
+point.
 
 This is the single-output projection of Dong, Goodbrake, Harrington and
 Pogudin (the io-equation is the relation among ``y, …, y^(n)`` expressed by
@@ -183,8 +197,6 @@ class LieProjection:
         self.N, self.e, self.D, self.ring = N, e, Dp, ring
         self.ysyms = [jet(y, k) for k in range(order + 1)]
         self.signal_syms = self.ysyms + self.ujets + self.csyms
-        self.schedule: list[int] | None = None
-        self.rng = random.Random(0)
         self._build_full()
         self.plan: _Plan | None = None
 
@@ -253,7 +265,6 @@ class LieProjection:
         rng = random.Random(1)
         theta0 = tuple(rng.randrange(2, p0) for _ in range(self.np))
         order = self._schedule_at(theta0, p0)
-        self.schedule = order
         alive, done = self._prefix(order)
         self.plan_order_left = order[done:]
         steps = self._suffix_plan(alive, order[done:], theta0, p0)
@@ -262,7 +273,6 @@ class LieProjection:
 
     def _schedule_at(self, theta, p):
         """The state order of the lookahead (module docstring) at one point mod p."""
-        ctx, _ = self._nctx(p)
         eqs = [self._specialise(self._to_mod(q, p), theta) for q in self.eqs_z]
         pts = self._variety_points(theta, p, 2, random.Random(2))
         alive, todo, chosen = list(eqs), list(range(self.nx)), []
@@ -438,7 +448,7 @@ class LieProjection:
         return all(pr.mode != "factor" for _i, _piv, _occ, prunes in self.plan.steps for pr in prunes)
 
     def _evaluate(self, theta, p):
-        nx, nu, nc, npar = self.nx, self.nu, self.nc, self.np
+        nu, nc = self.nu, self.nc
         _ctx, cache = self._nctx(p)
         if "prefix" not in cache:
             cache["prefix"] = [self._to_mod(q, p) for q in self.plan.prefix]

@@ -71,11 +71,12 @@ def test_the_relation_mod_p_vanishes_on_the_variety():
     # at random states (and the output jets they give) the relation is zero mod p; a perturbed one is not
     import flint
     N, D = lie.N, lie.D
+    import random
     for seed in range(3):
-        lie.rng.seed(100 + seed)
+        rng = random.Random(100 + seed)
         ctx = flint.nmod_mpoly_ctx.get(tuple(f"v{i}" for i in range(lie.nx + lie.nu + lie.nc + lie.np)),
                                        modulus=prime, ordering="lex")
-        xs = [lie.rng.randrange(1, prime) for _ in range(lie.nx + lie.nu + lie.nc)]
+        xs = [rng.randrange(1, prime) for _ in range(lie.nx + lie.nu + lie.nc)]
         full = xs + list(theta)
         d = int(ctx.from_dict({tuple(m): int(c) for m, c in zip(D.monoms(), D.coeffs())})(*full))
         ys = [int(ctx.from_dict({tuple(m): int(c) for m, c in zip(Nk.monoms(), Nk.coeffs())})(*full))
