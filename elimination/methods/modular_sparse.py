@@ -20,10 +20,14 @@ variables:
    finished when ``2 deg Λ_m + 4 ≤`` the number of points (Kaltofen–Lee: a
    random ``ω`` makes an early stop wrong only with small probability; the
    exact check of the interpolation catches it).
-4. **Exponents and coefficients**: the roots of ``Λ_m`` (distinct, in GF(p))
-   are ``ω^(e_k)``; ``e_k`` is read from a table of ``ω^e, e < B`` and decoded
-   into exponents; the ``c_k`` solve a transposed Vandermonde system (in ``O(t^2)``: with
-   ``q_k = Λ / (z − r_k)``, ``Σ_j q_k[j] a_(j+1) = c_k r_k Λ'(r_k)``).
+4. **Exponents and coefficients**: the roots of ``Λ_m`` (distinct, in GF(p)) are ``ω^(e_k)``. With
+   ``B`` at most ``CHIRP_LIMIT`` they are found, with their exponents, by one chirp transform
+   (:class:`_Chirp`: ``Λ(ω^e)`` for every ``e < B`` as one polynomial product); above it by FLINT's
+   root finding and a table of ``ω^e, e < B``. The ``e_k`` are decoded into exponents; the ``c_k``
+   solve a transposed Vandermonde system: with ``N = (Λ · Σ_j a_(t−j) z^j) div z^t``,
+   ``c_k = N(r_k) / (r_k Λ'(r_k))`` (multipoint evaluation).
+5. **Workers**: the minimal polynomials at a checkpoint (when large) and the monomials at the end
+   are split over forked processes.
 
 References
 ----------
@@ -80,11 +84,6 @@ def ben_or_tiwari(z, size: int, workers: int = 1):
         raise EliminationError(f"the Kronecker bound {B} of the degree bounds {z.d} is too large for Ben-Or–Tiwari "
                                f"modulo {p}", where=z.clock.what, fix="use Interpolation(engine='derivation')")
     omega = int(sp.primitive_root(p))
-    table = {}
-    v = 1
-    for e in range(B):
-        table[v] = e
-        v = v * omega % p
     ctx = flint.fmpz_mod_poly_ctx(p)
     seqs: list[list[int]] = [[] for _ in range(size)]
     done: dict[int, object] = {}
@@ -133,8 +132,14 @@ def ben_or_tiwari(z, size: int, workers: int = 1):
                       f"({terms} terms)" + (f", an unfinished one has at least {low} terms" if low else ""))
     z.bt_points = i
     z.clock.check("sparse interpolation (the monomials)")
-    chirp = _Chirp(omega, B, max((lam.degree() for lam in done.values() if lam is not None), default=0), ctx) \
-        if B <= CHIRP_LIMIT else None
+    chirp, table = None, {}
+    if B <= CHIRP_LIMIT:
+        chirp = _Chirp(omega, B, max((lam.degree() for lam in done.values() if lam is not None), default=0), ctx)
+    else:  # FLINT's roots, and a table of ω^e to read the exponents
+        v = 1
+        for e in range(B):
+            table[v] = e
+            v = v * omega % p
     def monomials(m):
         lam = done[m]
         return {} if lam is None else _terms(lam, seqs[m], table, K, z, p, chirp)
@@ -164,7 +169,6 @@ class _Chirp:
             chirp.append(c)
             c = c * w % self.p
             w = w * omega % self.p
-        self.chirp = chirp
         self.b = ctx(chirp)
         inv = pow(omega, -1, self.p)
         self.inv_chirp, c, w = [], 1, 1

@@ -25,3 +25,17 @@ def test_the_chirp_finds_exactly_the_exponents_of_the_roots(case):
     assert chirp.zeros(lam) == sorted(exps)
     # FLINT's root finding agrees
     assert sorted(int(r) for r, _m in lam.roots()) == sorted(pow(OMEGA, e, P) for e in exps)
+
+
+def test_root_finding_and_the_chirp_give_the_same_relation(monkeypatch):
+    """Above CHIRP_LIMIT the roots come from FLINT's root finding and a table of ω^e: the same relation."""
+    from rpinn.elimination.methods import Budget, EliminationProblem, Interpolation
+    from rpinn.elimination.structural import msos_of
+    from rpinn.systems import load
+    model = load("rosenzweig_macarthur")
+    m = msos_of(model)[0]
+    problem = EliminationProblem(model, m.name, tuple(m.equations), m.plan)
+    chirp = Interpolation(engine="modular").eliminate(problem, Budget(seconds=60))
+    monkeypatch.setattr(MS, "CHIRP_LIMIT", 0)
+    roots = Interpolation(engine="modular").eliminate(problem, Budget(seconds=60))
+    assert roots == chirp
