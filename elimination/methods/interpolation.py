@@ -54,7 +54,9 @@ engine returns, at an integer point ``θ0``, ``λ(θ0) R(θ0)`` for some unknown
    relation): the interpolated polynomial, evaluated at a fresh parameter
    point, must be proportional (exactly, over Q) to the engine's relation
    there, and it must vanish exactly at sampled trajectory points of the
-   symbolic model (:func:`rpinn.elimination.check.vanishes`). On failure more
+   symbolic model (evaluated from the coefficient table in integer
+   arithmetic, ``_vanishes_exactly``; :func:`rpinn.elimination.check.vanishes`
+   where a sample is not rational). The canonical form is computed on FLINT. On failure more
    primes are used; if that does not help the method fails with a message
    saying which check failed.
 
