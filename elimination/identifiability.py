@@ -355,6 +355,8 @@ def assess(model, bundle: A.ArrBundle | None = None, *, whole_model: bool = True
 
 
 _CACHE: dict[str, dict[str, Any]] = {}
+#: relations of more terms than this (in all) are assessed in a child process killed at the budget
+FORK_TERMS = 5000
 
 
 def attach(model, bundle: A.ArrBundle, *, budget_seconds: float = 5.0) -> dict[str, Any]:
@@ -366,10 +368,15 @@ def attach(model, bundle: A.ArrBundle, *, budget_seconds: float = 5.0) -> dict[s
                      sort_keys=True)
     if key not in _CACHE:
         from .runner import Killed, run_killable
-        try:  # in a child killed at the budget: a single long step cannot poll (it ran 10 min on SIWR)
-            _CACHE[key] = run_killable(lambda: assess(model, bundle, whole_model=False,
-                                                      budget_seconds=budget_seconds).to_dict(),
-                                       budget_seconds + 1.0, where="identifiability")
+
+        def job():
+            return assess(model, bundle, whole_model=False, budget_seconds=budget_seconds).to_dict()
+
+        terms = sum(len(a.expr["args"]) if a.expr.get("op") == "add" else 1 for a in bundle.arrs)
+        try:  # large relations in a child killed at the budget: one long step cannot poll (10 min on SIWR);
+            # small ones (milliseconds; the fork costs about 0.1 s) here, under the polled budget
+            _CACHE[key] = run_killable(job, budget_seconds + 1.0, where="identifiability") \
+                if terms > FORK_TERMS else job()
         except Killed:
             _CACHE[key] = {"error": f"IdentifiabilityBudget: identifiability: identifiability exceeded "
                                     f"{budget_seconds:g} s (stopped) — raise budget_seconds"}

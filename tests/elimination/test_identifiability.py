@@ -105,7 +105,7 @@ def test_cli_text_and_json():
 
 
 def test_attach_holds_its_budget_even_in_one_long_step(monkeypatch):
-    """The bundle's identifiability section is computed in a child stopped at its budget: one step that
+    """For a large relation the bundle's identifiability section is computed in a child stopped at its budget: one step that
     cannot poll (summing the coefficients of SIWR's 209 349-term io-equation took ten minutes on a
     5 s budget) no longer holds up the derivation."""
     import time
@@ -118,6 +118,7 @@ def test_attach_holds_its_budget_even_in_one_long_step(monkeypatch):
         pytest.skip("no fork here")
     bundle = derive(load("two_compartment"), "derivation")
     monkeypatch.setattr(ident, "assess", lambda *a, **k: time.sleep(30))
+    monkeypatch.setattr(ident, "FORK_TERMS", 0)  # as for a large relation
     ident._CACHE.clear()
     t = time.perf_counter()
     got = ident.attach(load("two_compartment"), bundle, budget_seconds=0.5)
