@@ -105,7 +105,8 @@ def test_cli_text_and_json():
 
 
 def test_attach_holds_its_budget_even_in_one_long_step(monkeypatch):
-    """For a large relation the bundle's identifiability section is computed in a child stopped at its budget: one step that
+    """For a large relation the bundle's identifiability section is computed in a child stopped at its
+    budget: one step that
     cannot poll (summing the coefficients of SIWR's 209 349-term io-equation took ten minutes on a
     5 s budget) no longer holds up the derivation."""
     import time
