@@ -344,10 +344,9 @@ class LieProjection:
         A content (in the other variables) is divided out only where it does not vanish on the model."""
         alive = list(alive)
         while True:
-            occ = [k for k, q in enumerate(alive) if int(alive[k].degrees()[i]) > 0]
+            occ, _rest, piv = _split(alive, i)
             if len(occ) < 2:
                 return alive
-            piv = min(occ, key=lambda k: (int(alive[k].degrees()[i]), len(alive[k])))
             dp = int(alive[piv].degrees()[i])
             target = [k for k in occ if k != piv and int(alive[k].degrees()[i]) >= dp]
             if not target or dp == 0:
@@ -415,23 +414,12 @@ class LieProjection:
         for i in order:
             self.clock.check("the modular elimination (planning the steps)")
             j = snames.index(self.names[i])
-            occ = [k for k, q in enumerate(cur) if int(q.degrees()[j]) > 0]
-            rest = [k for k, q in enumerate(cur) if int(q.degrees()[j]) == 0]
-            piv = min(occ, key=lambda k: (int(cur[k].degrees()[j]), len(cur[k])))
+            occ, rest, piv = _split(cur, j)
             prunes, new = [], []
             for k in occ:
                 if k == piv:
                     continue
-                r = cur[k].resultant(cur[piv], self.names[i])
-                if r.is_zero():
-                    raise EliminationError("a resultant of the modular elimination vanished identically",
-                                           where=self.clock.what, fix="use Interpolation(engine='derivation')")
-                _c, facs = r.factor()
-                kept = [f for f, _e in facs if not f.is_constant() and all(int(f(*pt)) == 0 for pt in pts)]
-                dropped = [f for f, _e in facs if not f.is_constant() and f not in kept]
-                if not kept:
-                    raise EliminationError("no factor of a resultant vanishes on the model (modular elimination)",
-                                           where=self.clock.what, fix="use Interpolation(engine='derivation')")
+                kept, dropped = self._factors(cur[k].resultant(cur[piv], self.names[i]), pts)
                 prunes.append(_Prune.of(kept, dropped, snames))
                 new.append(_product(kept))
             steps.append((i, piv, tuple(occ), prunes))
@@ -459,12 +447,11 @@ class LieProjection:
         for i, piv, occ, prunes in self.plan.steps:
             self.clock.check("the modular elimination")
             j = snames.index(self.names[i])
-            have = [k for k, q in enumerate(cur) if int(q.degrees()[j]) > 0]
+            have, rest, _piv = _split(cur, j)
             if tuple(have) != occ:
                 raise EliminationError("a parameter point changed the structure of the modular elimination "
                                        "(a degree dropped)", where=self.clock.what,
                                        fix="try another seed, or Interpolation(engine='derivation')")
-            rest = [k for k, q in enumerate(cur) if int(q.degrees()[j]) == 0]
             new = []
             for k, pr in zip([k for k in occ if k != piv], prunes):
                 r = cur[k].resultant(cur[piv], self.names[i])
@@ -487,30 +474,28 @@ class LieProjection:
     def _step(self, alive, i, names, prune, stage: str = "the modular elimination"):
         """Eliminate state ``i``: resultants with the pivot of lowest degree (then fewest terms), each
         cleared by ``prune`` (None from it: the step fails, None)."""
-        occ = [q for q in alive if int(q.degrees()[i]) > 0]
+        occ, rest, piv = _split(alive, i)
         if not occ:
             return alive
-        rest = [q for q in alive if int(q.degrees()[i]) == 0]
-        piv = min(occ, key=lambda q: (int(q.degrees()[i]), len(q)))
         new = []
-        for q in occ:
-            if q is not piv:
+        for k in occ:
+            if k != piv:
                 self.clock.check(stage)
-                r = prune(q.resultant(piv, names[i]))
+                r = prune(alive[k].resultant(alive[piv], names[i]))
                 if r is None:
                     return None
                 new.append(r)
-        return rest + new
+        return [alive[k] for k in rest] + new
 
     @staticmethod
     def _estimate(alive, i) -> int:
         """The cost estimate of :mod:`.derivation` for eliminating state ``i`` next."""
-        occ = [q for q in alive if int(q.degrees()[i]) > 0]
+        occ, _rest, k0 = _split(alive, i)
         if not occ:
             return 0
-        piv = min(occ, key=lambda q: (int(q.degrees()[i]), len(q)))
+        piv = alive[k0]
         dp = int(piv.degrees()[i])
-        return sum(len(piv) ** int(q.degrees()[i]) * len(q) ** dp for q in occ if q is not piv)
+        return sum(len(piv) ** int(alive[k].degrees()[i]) * len(alive[k]) ** dp for k in occ if k != k0)
 
     def _lookahead(self, alive, todo, names, pts):
         """The next state (first point only): every state whose step's estimate is within 10x of the
@@ -554,17 +539,34 @@ class LieProjection:
             return None
         return [ctx.from_dict(dict(terms)) for terms in out]
 
-    def _prune(self, r, pts):
-        """The product of the irreducible factors of ``r`` that vanish at both points (module docstring)."""
-        if r.is_zero():
-            raise EliminationError("a resultant of the modular elimination vanished identically",
-                                   where=self.clock.what, fix="use Interpolation(engine='derivation')")
-        _c, facs = r.factor()
-        keep = [f for f, _e in facs if not f.is_constant() and all(int(f(*pt)) == 0 for pt in pts)]
-        if not keep:
+    def _factors(self, r, pts):
+        """``(kept, dropped)``: the irreducible factors of ``r`` that vanish at both points, and the others."""
+        _c, facs = _nonzero(r, self.clock).factor()
+        kept = [f for f, _e in facs if not f.is_constant() and all(int(f(*pt)) == 0 for pt in pts)]
+        if not kept:
             raise EliminationError("no factor of a resultant vanishes on the model (modular elimination)",
                                    where=self.clock.what, fix="use Interpolation(engine='derivation')")
-        return _product(keep)
+        return kept, [f for f, _e in facs if not f.is_constant() and f not in kept]
+
+    def _prune(self, r, pts):
+        """The product of the irreducible factors of ``r`` that vanish at both points (module docstring)."""
+        return _product(self._factors(r, pts)[0])
+
+
+def _split(polys, j: int):
+    """``(occ, rest, piv)``: the indices of ``polys`` with and without variable ``j``, and the pivot among
+    the first (lowest degree in ``j``, then fewest terms; the first such; None when ``occ`` is empty)."""
+    occ = [k for k, q in enumerate(polys) if int(q.degrees()[j]) > 0]
+    rest = [k for k, q in enumerate(polys) if int(q.degrees()[j]) == 0]
+    piv = min(occ, key=lambda k: (int(polys[k].degrees()[j]), len(polys[k]))) if occ else None
+    return occ, rest, piv
+
+
+def _nonzero(r, clock):
+    if r.is_zero():
+        raise EliminationError("a resultant of the modular elimination vanished identically",
+                               where=clock.what, fix="use Interpolation(engine='derivation')")
+    return r
 
 
 def _product(factors):
@@ -623,9 +625,7 @@ class _Prune:
         return _Prune("factor")
 
     def apply(self, r, p, rng, pts, engine):
-        if r.is_zero():
-            raise EliminationError("a resultant of the modular elimination vanished identically",
-                                   where=engine.clock.what, fix="use Interpolation(engine='derivation')")
+        _nonzero(r, engine.clock)
         if self.mode == "none":
             return r
         if self.mode == "gcd":
